@@ -1,0 +1,17 @@
+# Quick start: `make demo` (set up + run the demo), `make test` (set up + run the tests).
+SHELL := /bin/bash
+VENV := .venv/bin
+
+.PHONY: setup demo test test-fast
+
+setup:
+	bash scripts/setup.sh
+
+demo: setup
+	source scripts/env.sh && $(VENV)/cograsp demo
+
+test: setup
+	source scripts/env.sh && $(VENV)/python -m pytest -q
+
+test-fast: setup
+	source scripts/env.sh && $(VENV)/python -m pytest -q -m "not slow"

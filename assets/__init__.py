@@ -1,0 +1,1 @@
+"""Shipped data files (robot URDF, scene and object specs, trained model); no code."""

@@ -1,0 +1,10 @@
+"""Physics settings shared by every task that grasps by friction.
+
+PHYSICS_NOTES measured a friction-only carry in SAPIEN: it holds at 120-240 Hz with TGS
+and >= 10 position iterations, and creeps and drops at 60 Hz with 4/1 iterations.
+"""
+
+SIM_FREQ = 120
+GRASP_SCENE_CONFIG = dict(solver_position_iterations=20, solver_velocity_iterations=4, enable_tgs=True)
+HANDLE_MATERIAL = dict(static_friction=1.0, dynamic_friction=1.0, restitution=0.0)
+"""Handles get the same mu ~ 1 as the pads (PHYSICS_NOTES)."""

@@ -1,0 +1,3 @@
+"""ManiSkill agents of CoGrasp-MS (importing registers them)."""
+
+from .dingo_gen3lite import DingoGen3Lite

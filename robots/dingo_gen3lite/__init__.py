@@ -1,0 +1,1 @@
+from .dingo_gen3lite import DingoGen3Lite

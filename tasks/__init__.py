@@ -1,0 +1,3 @@
+"""ManiSkill tasks of CoGrasp-MS (importing registers them)."""
+
+from .handle_lift import HandleLiftEnv

@@ -1,0 +1,31 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import cograsp_ms  # noqa: F401  (registers the agent and tasks)
+
+
+def make_empty(**kwargs):
+    kwargs.setdefault("sim_backend", "cpu")
+    return gym.make("Empty-v1", robot_uids="dingo_gen3lite", **kwargs)
+
+
+def hold_qpos(env, qpos, steps=20):
+    """Put the robot at `qpos` and keep the pd_joint_pos controllers on it for `steps`."""
+    agent = env.unwrapped.agent
+    qpos = np.asarray(qpos, dtype=np.float32)
+    agent.robot.set_qpos(torch.tensor(qpos)[None])
+    agent.robot.set_qvel(torch.zeros(1, len(qpos)))
+    gripper = 1.0 if qpos[-1] > 0.02 else -1.0
+    action = torch.tensor(np.concatenate([np.zeros(3), qpos[3:9], [gripper]]), dtype=torch.float32)[None]
+    for _ in range(steps):
+        env.step(action)
+
+
+@pytest.fixture(scope="module")
+def joint_pos_env():
+    env = make_empty(control_mode="pd_joint_pos")
+    env.reset(seed=0)
+    yield env
+    env.close()
