@@ -71,3 +71,10 @@ def test_no_generic_top_level_modules_installed(tmp_path):
     code = "import importlib.util as u; print([m for m in ('tasks','robots','policies','assets') if u.find_spec(m)])"
     out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_maniskill_demo_script_runs_our_task():
+    cmd = [sys.executable, "-m", "cograsp_ms.launch", "mani_skill.examples.demo_random_action", "-e", "HandleLift-v1", "-b", "cpu", "-rb", "cpu"]
+    out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "truncated tensor([True])" in out.stdout

@@ -1,0 +1,33 @@
+"""The console script as a user runs it."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+CLI = str(Path(sys.executable).with_name("cograsp"))
+"""The console script installed beside the interpreter running the tests."""
+
+
+def run(*args, **kw):
+    return subprocess.run([CLI, *args], capture_output=True, text=True, timeout=600, **kw)
+
+
+def test_help_lists_subcommands():
+    out = run("--help")
+    assert out.returncode == 0 and "demo" in out.stdout
+
+
+@pytest.mark.slow
+def test_demo_writes_video_and_reports_json(tmp_path):
+    out = run("demo", "--out", str(tmp_path / "demo"), "--json")
+    assert out.returncode == 0, out.stderr[-2000:]
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    assert result["success"] is True
+    video = Path(result["video"])
+    assert video.is_file() and video.stat().st_size > 10_000
+    # nothing but the video is left in the output folder or beside it
+    assert sorted(p.name for p in video.parent.iterdir()) == ["handle_lift.mp4"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
