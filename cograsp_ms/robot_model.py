@@ -139,3 +139,16 @@ def arm_only_urdf(root_link: str = "arm_base_link") -> str:
         f.write(ET.tostring(root))
     os.replace(tmp, out)
     return str(out)
+
+
+FOOTPRINT = (0.686, 0.517)
+"""Dingo-O chassis length x width (CPD), the base's collision box in plan view."""
+
+
+def footprint_polygon(base_xy_yaw):
+    """The chassis outline in the plane for a base configuration (x, y, yaw)."""
+    from shapely import affinity, box
+
+    x, y, yaw = (float(v) for v in base_xy_yaw)
+    half_l, half_w = FOOTPRINT[0] / 2, FOOTPRINT[1] / 2
+    return affinity.translate(affinity.rotate(box(-half_l, -half_w, half_l, half_w), yaw, origin=(0, 0), use_radians=True), x, y)

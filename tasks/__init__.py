@@ -1,3 +1,4 @@
 """ManiSkill tasks of CoGrasp-MS (importing registers them)."""
 
+from .cograsp_transport import CoGraspTransportEnv
 from .handle_lift import HandleLiftEnv

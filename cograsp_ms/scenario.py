@@ -1,0 +1,152 @@
+"""A scenario: scene + object + table + yaw, validated and frozen.
+
+The one source of geometry: the ManiSkill task builds the simulated scene from it and the
+planner takes its 2-D model (polygons, occupancy raster) from it, so the two cannot drift.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import shapely
+from shapely import affinity
+from shapely.geometry import Point, Polygon
+
+from cograsp_ms import robot_model
+from cograsp_ms.specs import ObjectSpec, Room, SceneSpec, SpecError, load_object, load_scene
+
+TABLE_CLEARANCE = 0.05
+"""The lifted object's underside must clear every table top by this much (m)."""
+
+
+def yaw_grid(count: int) -> np.ndarray:
+    """`count` orientations evenly spaced over [-pi, pi) (the paper's grids: 24 and 10)."""
+    return -math.pi + 2 * math.pi * np.arange(count) / count
+
+
+@dataclass(frozen=True)
+class Scenario:
+    scene: SceneSpec
+    obj: ObjectSpec
+    table: int
+    yaw: float
+
+    @classmethod
+    def load(cls, scene: str, obj: str, table: int, yaw_index: int | None = None, yaw_rad: float | None = None) -> Scenario:
+        """From shipped names or spec paths; the yaw is an index into the scene's grid or radians."""
+        scene_spec, obj_spec = load_scene(scene), load_object(obj)
+        if yaw_rad is None:
+            index = 0 if yaw_index is None else yaw_index
+            if not 0 <= index < scene_spec.orientations:
+                raise SpecError(f"{scene_spec.source}: --yaw: index {index} outside the scene's {scene_spec.orientations} orientations")
+            yaw_rad = float(yaw_grid(scene_spec.orientations)[index])
+        scenario = cls(scene_spec, obj_spec, table, float(yaw_rad))
+        scenario.validate()
+        return scenario
+
+    def validate(self) -> None:
+        n = len(self.scene.tables)
+        if not 0 <= self.table < n:
+            raise SpecError(f"{self.scene.source}: --table: index {self.table} outside the scene's {n} tables")
+        if not math.isfinite(self.yaw):
+            raise SpecError(f"--yaw-rad: expected a finite angle, got {self.yaw}")
+        lowest = min(robot_model.CARRY_HEIGHT - h.height / 2 - self.obj.thickness for h in self.obj.handles)
+        highest = max(t.height for t in self.scene.tables)
+        if lowest < highest + TABLE_CLEARANCE:
+            raise SpecError(
+                f"{self.obj.source}: handles: carried at {robot_model.CARRY_HEIGHT} m the object's underside "
+                f"({lowest:.3f} m) does not clear the {highest:.3f} m tables of {self.scene.source} by {TABLE_CLEARANCE} m"
+            )
+        if self.object_shape().intersects(shapely.union_all(self.scene.wall_shapes)):
+            raise SpecError(f"{self.obj.source}: polygon: on table {self.table} of {self.scene.source} the object overlaps a wall")
+        for i, pose in enumerate(self.scene.parking):
+            if not self.base_is_free(pose):
+                raise SpecError(f"{self.scene.source}: parking[{i}]: robot footprint collides with a wall, table or the object")
+
+    # ------------------------------------------------------------------ poses
+    @property
+    def table_spec(self):
+        return self.scene.tables[self.table]
+
+    @property
+    def start_pose(self) -> tuple[float, float, float]:
+        """Object frame (x, y, yaw) on its table."""
+        c = self.table_spec.centre
+        return (c[0], c[1], self.yaw)
+
+    @property
+    def rest_height(self) -> float:
+        """Height of the object's underside resting on its table."""
+        return self.table_spec.height
+
+    @cached_property
+    def goal_room(self) -> Room:
+        """Nearest room without a table on the other side of the corridor."""
+        start_room = self.scene.room_of(self.table_spec.centre)
+        occupied = {r.id for t in self.scene.tables if (r := self.scene.room_of(t.centre))}
+        free = [r for r in self.scene.rooms if r.side != start_room.side and r.id not in occupied]
+        here = np.array(self.table_spec.centre)
+        return min(free, key=lambda r: float(np.linalg.norm(np.array(r.centre) - here)))
+
+    @property
+    def goal(self) -> tuple[float, float]:
+        return self.goal_room.centre
+
+    # ------------------------------------------------------------------ plan-view geometry
+    def object_shape(self, pose=None) -> Polygon:
+        x, y, yaw = self.start_pose if pose is None else pose
+        return affinity.translate(affinity.rotate(self.obj.shape, yaw, origin=(0, 0), use_radians=True), x, y)
+
+    def handle_points(self, pose=None) -> np.ndarray:
+        """World (x, y) of every handle, shape (n, 2)."""
+        x, y, yaw = self.start_pose if pose is None else pose
+        local = np.array([h.position for h in self.obj.handles])
+        c, s = math.cos(yaw), math.sin(yaw)
+        return local @ np.array([[c, s], [-s, c]]) + np.array([x, y])
+
+    @cached_property
+    def walls(self):
+        """Union of the walls: obstacles for bases and object alike."""
+        return shapely.union_all(self.scene.wall_shapes)
+
+    @cached_property
+    def tables(self):
+        """Union of the tables: obstacles for the bases only (the carried object clears them)."""
+        return shapely.union_all([t.shape for t in self.scene.tables])
+
+    def base_is_free(self, base_xy_yaw) -> bool:
+        foot = robot_model.footprint_polygon(base_xy_yaw)
+        return (
+            self.scene.bounds_shape.contains(foot)
+            and not foot.intersects(self.walls)
+            and not foot.intersects(self.tables)
+            and not foot.intersects(self.object_shape())
+        )
+
+    # ------------------------------------------------------------------ raster
+    @cached_property
+    def map_extent(self) -> tuple[float, float, float]:
+        """(centre x, centre y, side) of the square the map camera sees: the bounds plus a margin."""
+        (x0, y0), (x1, y1) = self.scene.bounds
+        side = max(x1 - x0, y1 - y0) * 1.05
+        return ((x0 + x1) / 2, (y0 + y1) / 2, side)
+
+    def pixel_centres(self, size: int) -> tuple[np.ndarray, np.ndarray]:
+        """World x, y of each pixel centre of a `size` x `size` map image (image up = +x,
+        image right = -y, as the top-down map camera sees it)."""
+        cx, cy, side = self.map_extent
+        offsets = (np.arange(size) + 0.5) / size * side - side / 2
+        xs = cx - offsets[:, None] * np.ones((1, size))
+        ys = cy - offsets[None, :] * np.ones((size, 1))
+        return xs, ys
+
+    def occupancy(self, size: int) -> dict[str, np.ndarray]:
+        """Boolean rasters of walls and tables on the map camera's pixel grid."""
+        xs, ys = self.pixel_centres(size)
+        return {
+            "walls": shapely.contains_xy(self.walls, xs, ys),
+            "tables": shapely.contains_xy(self.tables, xs, ys),
+        }

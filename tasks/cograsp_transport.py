@@ -1,0 +1,201 @@
+"""Two Dingo-O + Gen3-lite robots carry a panel from a table to a room across the corridor."""
+
+from __future__ import annotations
+
+from typing import Any, Tuple
+
+import numpy as np
+import sapien
+import torch
+
+from mani_skill.agents.multi_agent import MultiAgent
+from mani_skill.envs.sapien_env import BaseEnv
+from mani_skill.sensors.camera import CameraConfig
+from mani_skill.utils import sapien_utils
+from mani_skill.utils.registration import register_env
+from mani_skill.utils.structs.pose import Pose
+from mani_skill.utils.structs.types import SceneConfig, SimConfig
+
+from cograsp_ms.robots import DingoGen3Lite
+from cograsp_ms.scenario import Scenario
+from cograsp_ms.sim_settings import GRASP_SCENE_CONFIG, SIM_FREQ
+
+from .scenario_builder import ScenarioSceneBuilder
+
+
+@register_env("CoGraspTransport-v1", max_episode_steps=2000)
+class CoGraspTransportEnv(BaseEnv):
+    """
+    **Task Description:**
+    Two Dingo-O omnidirectional bases with Kinova Gen3-lite arms must grasp a flat panel
+    resting on a table by two of its vertical handles, lift it to the 0.45 m carry
+    height and carry it through the passages to the centre of the nearest free room on
+    the other side of the corridor. Grasps hold by friction only. The scenario (scene,
+    object, table, yaw) comes from spec files (docs/FORMATS.md).
+
+    **Randomizations:**
+    - none inside a scenario: the object starts on its table at the scenario's yaw; the
+      robots start at `robot_poses` (a grasp pair's base poses) or at the scene's parking
+      poses. Vary the scenario through the env kwargs or `reset(options=dict(scenario=...,
+      reconfigure=True))`.
+
+    **Success Conditions:**
+    - the object's centre is within `goal_tolerance` of the goal in the plane, upright,
+      and neither it nor a base touches a wall (`collision` fails the episode).
+    """
+
+    SUPPORTED_ROBOTS = [("dingo_gen3lite", "dingo_gen3lite")]
+    agent: MultiAgent[Tuple[DingoGen3Lite, DingoGen3Lite]]
+
+    goal_tolerance = 0.25
+    """Planar distance of the object centre to the goal counted as arrived (m)."""
+    upright_cos = np.cos(np.deg2rad(15))
+    map_size = 224
+    """Side of the top-down map image in pixels (the CE model's input)."""
+
+    def __init__(self, *args, robot_uids=("dingo_gen3lite", "dingo_gen3lite"), scene="lab", object="lab_bar",
+                 table=0, yaw=0, yaw_rad=None, robot_poses=None, **kwargs):  # fmt: skip
+        self.scenario = Scenario.load(scene, object, table, yaw_index=yaw, yaw_rad=yaw_rad)
+        self.robot_poses = robot_poses
+        super().__init__(*args, robot_uids=robot_uids, **kwargs)
+
+    # ------------------------------------------------------------------ configuration
+    @property
+    def _default_sim_config(self):
+        return SimConfig(sim_freq=SIM_FREQ, control_freq=20, scene_config=SceneConfig(**GRASP_SCENE_CONFIG))
+
+    @property
+    def _default_sensor_configs(self):
+        cx, cy, side = self.scenario.map_extent
+        pose = sapien_utils.look_at([cx, cy, 20.0], [cx, cy, 0.0], up=[1, 0, 0])
+        # perspective parameters are replaced by an orthographic projection in _after_reconfigure
+        return [CameraConfig("map_camera", pose, self.map_size, self.map_size, 0.5, 0.1, 40.0)]
+
+    @property
+    def _default_human_render_camera_configs(self):
+        cx, cy, side = self.scenario.map_extent
+        pose = sapien_utils.look_at([cx - 0.05 * side, cy - 0.75 * side, 0.75 * side], [cx, cy, 0.0])
+        return CameraConfig("render_camera", pose, 640, 480, 1.0, 0.05, 100)
+
+    def _load_agent(self, options: dict):
+        super()._load_agent(options, [sapien.Pose(), sapien.Pose()])
+
+    def _load_scene(self, options: dict):
+        if "scenario" in options:
+            # same keys as the env kwargs: scene, object, table, yaw / yaw_rad
+            spec = dict(options["scenario"])
+            self.scenario = Scenario.load(spec["scene"], spec["object"], spec.get("table", 0), spec.get("yaw", 0), spec.get("yaw_rad"))
+        self.scene_builder = ScenarioSceneBuilder(self, self.scenario)
+        self.scene_builder.build()
+        self.object = self.scene_builder.object
+        self.walls = self.scene_builder.walls
+        self.tables = self.scene_builder.tables
+        self._hidden_objects.append(self.scene_builder.goal_marker)
+        obj = self.scenario.obj
+        self._handle_local = torch.tensor(
+            [[h.position[0], h.position[1], obj.thickness + h.height / 2] for h in obj.handles], dtype=torch.float32, device=self.device
+        )
+        self._goal = torch.tensor(self.scenario.goal, dtype=torch.float32, device=self.device)
+
+    def _after_reconfigure(self, options: dict):
+        cx, cy, side = self.scenario.map_extent
+        if "map_camera" not in self.scene.sensors:
+            return  # render_backend="none": no cameras
+        for cam in self.scene.sensors["map_camera"].camera._render_cameras:
+            cam.set_orthographic_parameters(0.1, 40.0, side / 2)
+
+    def get_sensor_params(self) -> dict[str, dict[str, torch.Tensor]]:
+        """The orthographic map camera has no pinhole intrinsics: its `intrinsic_cv` is the
+        affine pixel-from-camera map (pixels per metre on the diagonal, principal point)."""
+        params = dict()
+        for name, sensor in self._sensors.items():
+            if name != "map_camera":
+                params[name] = sensor.get_params()
+                continue
+            side = self.scenario.map_extent[2]
+            scale = self.map_size / side
+            intrinsic = torch.tensor([[scale, 0, self.map_size / 2], [0, scale, self.map_size / 2], [0, 0, 1]], device=self.device)
+            params[name] = dict(
+                extrinsic_cv=sensor.camera.get_extrinsic_matrix(),
+                cam2world_gl=sensor.camera.get_model_matrix(),
+                intrinsic_cv=intrinsic.repeat(self.num_envs, 1, 1),
+            )
+        return params
+
+    # ------------------------------------------------------------------ episodes
+    def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
+        poses = options.get("robot_poses", self.robot_poses)
+        poses = self.scenario.scene.parking if poses is None else poses
+        with torch.device(self.device):
+            b = len(env_idx)
+            for agent, pose in zip(self.agent.agents, poses):
+                qpos = torch.tensor(agent.keyframes["rest"].qpos, dtype=torch.float32).repeat(b, 1)
+                qpos[:, :3] = torch.tensor(pose, dtype=torch.float32)
+                agent.reset(qpos)
+            x, y, yaw = self.scenario.start_pose
+            p = torch.tensor([x, y, self.scenario.rest_height]).repeat(b, 1)
+            q = torch.tensor([np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)], dtype=torch.float32).repeat(b, 1)
+            self.object.set_pose(Pose.create_from_pq(p, q))
+            self.object.set_linear_velocity(torch.zeros(b, 3))
+            self.object.set_angular_velocity(torch.zeros(b, 3))
+
+    # ------------------------------------------------------------------ state
+    @property
+    def handle_positions(self) -> torch.Tensor:
+        """World positions of the handles' centres, (num_envs, n_handles, 3)."""
+        rot = self.object.pose.to_transformation_matrix()[:, :3, :3]
+        return self.object.pose.p[:, None, :] + self._handle_local[None] @ rot.transpose(1, 2)
+
+    def _touching(self, a, b, threshold: float = 1.0) -> torch.Tensor:
+        return torch.linalg.norm(self.scene.get_pairwise_contact_forces(a, b), axis=1) > threshold
+
+    def evaluate(self) -> dict[str, Any]:
+        pose = self.object.pose
+        dist = torch.linalg.norm(pose.p[:, :2] - self._goal, axis=1)
+        up = pose.to_transformation_matrix()[:, 2, 2]
+        grasped = [a.is_grasping(self.object) for a in self.agent.agents]
+        wall_collision = self._touching(self.object, self.walls)
+        for a in self.agent.agents:
+            wall_collision |= self._touching(a.base_link, self.walls) | self._touching(a.base_link, self.tables)
+        upright = up >= self.upright_cos
+        lifted = pose.p[:, 2] > self.scenario.rest_height + 0.05
+        object_at_goal = dist <= self.goal_tolerance
+        dropped = (~upright) | ((pose.p[:, 2] < self.scenario.rest_height - 0.05) & ~object_at_goal)
+        return dict(
+            success=object_at_goal & upright & ~wall_collision,
+            fail=dropped | wall_collision,
+            object_at_goal=object_at_goal,
+            object_upright=upright,
+            object_lifted=lifted,
+            grasped_by_0=grasped[0],
+            grasped_by_1=grasped[1],
+            grasped_by_both=grasped[0] & grasped[1],
+            dropped=dropped,
+            collision=wall_collision,
+            goal_distance=dist,
+        )
+
+    def _get_obs_extra(self, info: dict):
+        obs = dict(
+            goal_pos=self._goal.repeat(self.num_envs, 1),
+            tcp_pose_0=self.agent.agents[0].tcp_pose.raw_pose,
+            tcp_pose_1=self.agent.agents[1].tcp_pose.raw_pose,
+        )
+        if "state" in self.obs_mode:
+            obs.update(object_pose=self.object.pose.raw_pose, handle_pos=self.handle_positions.flatten(1))
+        return obs
+
+    def compute_dense_reward(self, obs: Any, action: torch.Tensor, info: dict):
+        handles = self.handle_positions
+        reward = torch.zeros(self.num_envs, device=self.device)
+        for i, agent in enumerate(self.agent.agents):
+            reach = torch.linalg.norm(handles - agent.tcp_pose.p[:, None, :], axis=2).min(dim=1).values
+            reward += 1 - torch.tanh(5 * reach) + info[f"grasped_by_{i}"].float()
+        both = info["grasped_by_both"].float()
+        reward += 2 * both * info["object_lifted"].float()
+        reward += 4 * both * (1 - torch.tanh(info["goal_distance"] / 2))
+        reward[info["success"]] = 15.0
+        return reward
+
+    def compute_normalized_dense_reward(self, obs: Any, action: torch.Tensor, info: dict):
+        return self.compute_dense_reward(obs, action, info) / 15.0
