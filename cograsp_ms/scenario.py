@@ -144,9 +144,13 @@ class Scenario:
         return xs, ys
 
     def occupancy(self, size: int) -> dict[str, np.ndarray]:
-        """Boolean rasters of walls and tables on the map camera's pixel grid."""
+        """Boolean rasters of walls, tables and the object (with its handles) on the map
+        camera's pixel grid."""
         xs, ys = self.pixel_centres(size)
+        radius = max(h.radius for h in self.obj.handles)
+        handles = shapely.union_all([Point(p).buffer(radius) for p in self.handle_points()])
         return {
             "walls": shapely.contains_xy(self.walls, xs, ys),
             "tables": shapely.contains_xy(self.tables, xs, ys),
+            "object": shapely.contains_xy(shapely.union(self.object_shape(), handles), xs, ys),
         }

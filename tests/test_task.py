@@ -1,0 +1,166 @@
+"""CoGraspTransport-v1 on the CPU backend: building, resting, observations, recording."""
+
+import json
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from cograsp_ms import specs
+from cograsp_ms.scenario import Scenario
+
+SCENES = ["train_a", "train_b", "eval", "lab"]
+OBJECTS = ["long_bar", "rect_panel", "t_panel", "triangle", "asym_panel", "lab_bar", "l_panel"]
+
+
+def make(**kw):
+    kw.setdefault("sim_backend", "cpu")
+    return gym.make("CoGraspTransport-v1", **kw)
+
+
+def test_every_shipped_scenario_is_valid():
+    for scene in SCENES:
+        spec = specs.load_scene(scene)
+        for obj in OBJECTS:
+            for table in range(len(spec.tables)):
+                for yaw in range(spec.orientations):
+                    Scenario.load(scene, obj, table, yaw)
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_every_object_rests_on_every_table(scene):
+    """Built on the CPU backend, 100 zero-action steps leave the object where it was put."""
+    n_tables = len(specs.load_scene(scene).tables)
+    for obj in OBJECTS:
+        env = make(scene=scene, object=obj, table=0, render_backend="none")
+        for table in range(n_tables):
+            env.reset(seed=0, options=dict(reconfigure=True, scenario=dict(scene=scene, object=obj, table=table, yaw=3)))
+            task = env.unwrapped
+            start = task.object.pose.raw_pose.clone()
+            for _ in range(100):
+                _, _, _, _, info = env.step(None)
+            moved = torch.linalg.norm(task.object.pose.p - start[:, :3]).item()
+            assert moved < 0.003, (scene, obj, table, moved)
+            assert info["object_upright"].item() and not info["fail"].item(), (scene, obj, table)
+            # resting on the table top, not sunk into it
+            assert task.object.pose.p[0, 2].item() == pytest.approx(task.scenario.rest_height, abs=0.003)
+        env.close()
+
+
+@pytest.mark.parametrize("scene", SCENES)
+def test_map_camera_segmentation_matches_planner_raster(scene):
+    env = make(scene=scene, object="lab_bar", obs_mode="rgb+segmentation")
+    obs, _ = env.reset(seed=0)
+    task = env.unwrapped
+    seg = obs["sensor_data"]["map_camera"]["segmentation"][0, ..., 0].cpu().numpy()
+    assert seg.shape == (task.map_size, task.map_size)
+    raster = task.scenario.occupancy(task.map_size)
+    # pixels the object (lying on its table) hides are judged by neither side
+    hidden = (seg == task.object.per_scene_id[0].item()) | raster["object"]
+    for name, actor in (("walls", task.walls), ("tables", task.tables)):
+        seen = (seg == actor.per_scene_id[0].item()) & ~hidden
+        model = raster[name] & ~hidden
+        assert model.sum() > 50, (scene, name)
+        iou = (seen & model).sum() / (seen | model).sum()
+        assert iou >= 0.97, (scene, name, iou)
+    env.close()
+
+
+def test_rgb_obs_returns_map_camera_image():
+    env = make(obs_mode="rgb")
+    obs, _ = env.reset(seed=0)
+    rgb = obs["sensor_data"]["map_camera"]["rgb"]
+    env.close()
+    assert rgb.shape == (1, 224, 224, 3) and rgb.dtype == torch.uint8
+    assert rgb.float().std() > 5
+
+
+def test_state_observation_and_evaluation():
+    env = make(scene="train_a", object="long_bar", table=2, obs_mode="state_dict")
+    obs, info = env.reset(seed=0)
+    extra = obs["extra"]
+    assert extra["object_pose"].shape == (1, 7)
+    assert extra["handle_pos"].shape == (1, 10 * 3)
+    assert extra["goal_pos"].shape == (1, 2)
+    assert set(obs["agent"]) == {"dingo_gen3lite-0", "dingo_gen3lite-1"}
+    for key in ("success", "fail", "object_at_goal", "grasped_by_both", "collision", "dropped"):
+        assert key in info
+    assert not info["success"].item() and not info["grasped_by_both"].item()
+    np.testing.assert_allclose(extra["goal_pos"][0].numpy(), env.unwrapped.scenario.goal, atol=1e-6)
+    env.close()
+
+
+def test_robot_poses_option_places_the_bases():
+    env = make(scene="lab", object="lab_bar")
+    poses = [[1.0, 1.0, 0.5], [2.5, 3.0, -1.0]]
+    env.reset(seed=0, options=dict(robot_poses=poses))
+    for agent, pose in zip(env.unwrapped.agent.agents, poses):
+        np.testing.assert_allclose(agent.base_pose_2d[0].numpy(), pose, atol=1e-5)
+    env.close()
+
+
+def test_record_episode_writes_mp4_offscreen(tmp_path):
+    from mani_skill.utils.wrappers.record import RecordEpisode
+
+    env = make(obs_mode="state", render_mode="rgb_array")
+    env = RecordEpisode(env, str(tmp_path), save_trajectory=False, save_video=True)
+    env.reset(seed=0)
+    for _ in range(10):
+        env.step(None)
+    env.close()
+    videos = list(tmp_path.glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 1000
+
+
+def test_maniskill_demo_random_action_runs_the_task():
+    cmd = [sys.executable, "-m", "cograsp_ms.launch", "mani_skill.examples.demo_random_action", "-e", "CoGraspTransport-v1", "-b", "cpu", "-rb", "cpu"]
+    run = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr[-2000:]
+    # random actions end the episode: by the time limit, or by driving a base into a wall
+    assert "truncated tensor([True])" in run.stdout or "terminated tensor([True])" in run.stdout
+
+
+def test_user_written_scene_and_object_run_without_code_change(tmp_path):
+    hexagon = [[0.4 * np.cos(a), 0.4 * np.sin(a)] for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
+    obj = {"polygon": hexagon, "thickness": 0.02, "mass": 0.7,
+           "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in hexagon]}  # fmt: skip
+    box = lambda x0, y0, x1, y1: [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]  # noqa: E731
+    scene = {
+        "bounds": [[0, 0], [6, 5]],
+        "walls": [box(0, 0, 6, 0.1), box(0, 4.9, 6, 5), box(0, 0.1, 0.1, 4.9), box(5.9, 0.1, 6, 4.9),
+                  box(0.1, 2.45, 2.5, 2.55), box(3.5, 2.45, 5.9, 2.55)],
+        "rooms": [{"id": "west", "polygon": box(0.1, 0.1, 5.9, 2.45), "centre": [3, 1.2], "side": "a"},
+                  {"id": "east", "polygon": box(0.1, 2.55, 5.9, 4.9), "centre": [3, 3.7], "side": "b"}],
+        "tables": [{"centre": [3, 1.0], "size": [0.7, 0.7], "height": 0.25}],
+        "parking": [[1.0, 3.5, 0], [5.0, 3.5, 3.14]],
+    }  # fmt: skip
+    (tmp_path / "hexagon.json").write_text(json.dumps(obj))
+    (tmp_path / "my_room.json").write_text(json.dumps(scene))
+    env = make(scene=str(tmp_path / "my_room.json"), object=str(tmp_path / "hexagon.json"), obs_mode="rgb")
+    obs, info = env.reset(seed=0)
+    for _ in range(20):
+        obs, _, _, _, info = env.step(None)
+    task = env.unwrapped
+    assert task.scenario.goal == (3, 3.7)
+    assert info["object_upright"].item() and not info["fail"].item()
+    assert obs["sensor_data"]["map_camera"]["rgb"].shape == (1, 224, 224, 3)
+    env.close()
+
+
+def test_show_writes_png_for_spec_paths(tmp_path):
+    from cograsp_ms.paths import ASSET_DIR
+
+    out = tmp_path / "show.png"
+    cli = [sys.executable, "-m", "cograsp_ms.cli", "show", "--scene", str(ASSET_DIR / "scenes" / "lab.json"),
+           "--object", "l_panel", "--yaw", "5", "--out", str(out), "--json"]  # fmt: skip
+    run = subprocess.run(cli, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr[-2000:]
+    assert json.loads(run.stdout.strip().splitlines()[-1]) == {"out": str(out)}
+    import cv2
+
+    image = cv2.imread(str(out))
+    assert image is not None and image.shape[1] > 1000
+    assert [p.name for p in tmp_path.iterdir()] == ["show.png"]
