@@ -34,6 +34,87 @@ def _show(args) -> dict:
     return {"out": out}
 
 
+def _candidates(args) -> dict:
+    import time
+
+    from cograsp_ms.candidates import require_candidates
+
+    start = time.perf_counter()
+    scenario = _scenario(args)
+    found = require_candidates(scenario)
+    seconds = time.perf_counter() - start
+    if args.plot:
+        import matplotlib.pyplot as plt
+
+        from cograsp_ms.plan_view import draw_candidates, draw_scenario, save_figure
+
+        fig, ax = plt.subplots(figsize=(8, 7))
+        draw_scenario(ax, scenario)
+        draw_candidates(ax, found)
+        save_figure(fig, args.plot)
+    if not args.json:
+        print(f"{len(found)} grasp candidates in {seconds:.2f} s")
+    return {"m": len(found), "candidates": [c.as_list() for c in found], "seconds": seconds}
+
+
+def _label(args) -> dict:
+    from cograsp_ms.oracle import FeasibilityOracle
+    from cograsp_ms.writing import write_json_atomic
+
+    oracle = FeasibilityOracle(_scenario(args))
+    m = len(oracle.candidates)
+    bar = None
+    if not args.json and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(total=m, desc="labelling", unit="centre")
+    labels = oracle.label_all(progress=(lambda _: bar.update(1)) if bar else None)
+    if bar:
+        bar.close()
+    pairs = m * (m - 1)
+    feasible = int(labels.S.sum())
+    if args.labels_out:
+        write_json_atomic(args.labels_out, labels.to_json())
+    if not args.json:
+        print(f"{feasible} of {pairs} ordered pairs feasible ({m} candidates), {labels.seconds:.1f} s")
+    return {"m": m, "pairs": pairs, "feasible": feasible, "seconds": labels.seconds,
+            "ms_per_pair": 1000 * labels.seconds / max(pairs, 1)}  # fmt: skip
+
+
+def _plan(args) -> dict:
+    from cograsp_ms.oracle import FeasibilityOracle
+    from cograsp_ms.planning.trajectory import timed
+
+    oracle = FeasibilityOracle(_scenario(args))
+    i, j = args.pair
+    m = len(oracle.candidates)
+    if not (0 <= i < m and 0 <= j < m):
+        raise SpecError(f"--pair: candidate indices must be in 0..{m - 1}, got {i} {j}")
+    plan, reason = oracle.plan(i, j)
+    if plan is None:
+        if not args.json:
+            print(f"pair ({i}, {j}) is infeasible: {reason}")
+        return {"feasible": False, "reason": reason, "duration_s": None, "segments": 0, "min_clearance_m": None}
+    check = plan.verify(oracle.scenario)
+    trajectory = timed(plan)
+    if args.trajectory_out:
+        trajectory.write(args.trajectory_out)
+    if args.plot:
+        import matplotlib.pyplot as plt
+
+        from cograsp_ms.plan_view import draw_candidates, draw_scenario, draw_swept, save_figure
+
+        fig, ax = plt.subplots(figsize=(8, 7))
+        draw_scenario(ax, oracle.scenario, robot_poses=[oracle.candidates[k].base_pose for k in (i, j)])
+        draw_candidates(ax, oracle.candidates, highlight=(i, j))
+        draw_swept(ax, oracle.scenario, trajectory)
+        save_figure(fig, args.plot)
+    if not args.json:
+        print(f"pair ({i}, {j}): {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance {check.min_clearance_m * 100:.1f} cm")
+    return {"feasible": bool(check.ok), "reason": check.reason, "duration_s": trajectory.duration,
+            "segments": plan.path.segments, "min_clearance_m": check.min_clearance_m}  # fmt: skip
+
+
 def _demo(args) -> dict:
     from cograsp_ms.lift_demo import run_handle_lift
 
@@ -53,6 +134,23 @@ def build_parser() -> argparse.ArgumentParser:
     _add_scenario_flags(show)
     show.add_argument("--out", required=True, help="PNG to write")
     show.set_defaults(handler=_show)
+
+    cands = sub.add_parser("candidates", help="grasp candidates of a scenario (paper, Appendix A)")
+    _add_scenario_flags(cands)
+    cands.add_argument("--plot", help="PNG with the scene and the candidate base positions")
+    cands.set_defaults(handler=_candidates)
+
+    label = sub.add_parser("label", help="feasibility of all ordered candidate pairs")
+    _add_scenario_flags(label)
+    label.add_argument("--labels-out", help='JSON {"candidates": [...], "S": [[...]]}')
+    label.set_defaults(handler=_label)
+
+    plan = sub.add_parser("plan", help="transport trajectory for one ordered pair of candidates")
+    _add_scenario_flags(plan)
+    plan.add_argument("--pair", nargs=2, type=int, required=True, metavar=("I", "J"))
+    plan.add_argument("--plot", help="PNG with the swept footprints")
+    plan.add_argument("--trajectory-out", help="JSON trajectory sampled at 50 Hz")
+    plan.set_defaults(handler=_plan)
 
     demo = sub.add_parser("demo", help="one robot drives up, grasps a 0.6 kg box by its handle and lifts it; writes an mp4")
     demo.add_argument("--out", default="outputs/demo", help="folder for the video (default: outputs/demo)")

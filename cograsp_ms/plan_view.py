@@ -41,3 +41,47 @@ def draw_scenario(ax, scenario: Scenario, robot_poses=None) -> None:
     ax.set_ylim(y0 - 0.2, y1 + 0.2)
     ax.set_aspect("equal")
     ax.set_title(f"{scene.name} / {scenario.obj.name} / table {scenario.table} / yaw {scenario.yaw:+.2f}", fontsize=8)
+
+
+def draw_candidates(ax, candidates, highlight=()) -> None:
+    xs = [c.x_r for c in candidates]
+    ys = [c.y_r for c in candidates]
+    ax.scatter(xs, ys, s=4, c="#d4a000", zorder=4)
+    for k in highlight:
+        c = candidates[k]
+        ax.plot([c.x_r, c.x_g], [c.y_r, c.y_g], color="#c00", lw=1, zorder=5)
+        ax.text(c.x_r, c.y_r, str(k), fontsize=7, color="#c00", zorder=6)
+
+
+def draw_swept(ax, scenario: Scenario, trajectory, every: int = 25) -> None:
+    """Object outlines and both footprints along a timed trajectory."""
+    from shapely import affinity
+
+    for k in range(0, len(trajectory.t), every):
+        x, y, yaw = trajectory.object[k]
+        outline = affinity.translate(affinity.rotate(scenario.carried_outline, yaw, origin=(0, 0), use_radians=True), x, y)
+        _fill(ax, outline, facecolor="none", edgecolor="#3366cc", linewidth=0.5, alpha=0.6)
+        for pose in trajectory.robots[k]:
+            _fill(ax, robot_model.footprint_polygon(pose), facecolor="none", edgecolor="#e6b800", linewidth=0.5, alpha=0.6)
+    for i in range(2):
+        ax.plot(trajectory.robots[:, i, 0], trajectory.robots[:, i, 1], lw=1, color=("#c60", "#06c")[i])
+
+
+def save_figure(fig, out) -> str:
+    """Write a figure atomically (no half-written file on failure)."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=out.suffix or ".png")
+    os.close(fd)
+    try:
+        fig.savefig(tmp, dpi=120)
+        os.replace(tmp, out)
+    finally:
+        plt.close(fig)
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+    return str(out)

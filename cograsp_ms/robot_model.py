@@ -152,3 +152,16 @@ def footprint_polygon(base_xy_yaw):
     x, y, yaw = (float(v) for v in base_xy_yaw)
     half_l, half_w = FOOTPRINT[0] / 2, FOOTPRINT[1] / 2
     return affinity.translate(affinity.rotate(box(-half_l, -half_w, half_l, half_w), yaw, origin=(0, 0), use_radians=True), x, y)
+
+
+CHASSIS_TOP = 0.096 + 0.014855
+"""Top of the chassis box above the floor (URDF collision box)."""
+
+
+def arm_clear_of_chassis(arm_q, clearance: float = 0.01) -> bool:
+    """ROBOT_FACTS' IK acceptance: every joint past the shoulder, and the TCP, stays
+    `clearance` above the chassis wherever it is over the footprint."""
+    pose, _, origins = arm_chain().forward(np.asarray(arm_q, dtype=float))
+    points = np.vstack([origins[0, 2:], pose[0, :3, 3]]) + [0, 0, base_link_height()]
+    over = (np.abs(points[:, 0]) <= FOOTPRINT[0] / 2) & (np.abs(points[:, 1]) <= FOOTPRINT[1] / 2)
+    return bool(np.all(points[over, 2] >= CHASSIS_TOP + clearance))

@@ -96,6 +96,23 @@ class Scenario:
         return self.goal_room.centre
 
     # ------------------------------------------------------------------ plan-view geometry
+    @cached_property
+    def carried_outline(self) -> Polygon:
+        """The object's plan outline with its handles (which stick out past the boundary):
+        what must clear the walls while carried."""
+        discs = [Point(h.position).buffer(h.radius, quad_segs=4) for h in self.obj.handles]
+        return shapely.union_all([self.obj.shape, *discs])
+
+    def carried_pieces(self) -> list[Polygon]:
+        """Convex pieces covering `carried_outline` in the object frame: the panel's pieces
+        and one octagon around each handle (circumscribed, so conservative)."""
+        octagon = Point(0, 0).buffer(1.0, quad_segs=2)
+        scale = 1.0 / np.cos(np.pi / 8)
+        return [self.obj.shape] + [
+            affinity.translate(affinity.scale(octagon, h.radius * scale, h.radius * scale, origin=(0, 0)), *h.position)
+            for h in self.obj.handles
+        ]
+
     def object_shape(self, pose=None) -> Polygon:
         x, y, yaw = self.start_pose if pose is None else pose
         return affinity.translate(affinity.rotate(self.obj.shape, yaw, origin=(0, 0), use_radians=True), x, y)

@@ -3,14 +3,12 @@ and the simulator's overview render of a scenario."""
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import gymnasium as gym
 import matplotlib.pyplot as plt
 
-from cograsp_ms.plan_view import draw_scenario
+from cograsp_ms.plan_view import draw_scenario, save_figure
 from cograsp_ms.scenario import Scenario
 
 
@@ -30,7 +28,6 @@ def render_views(scenario: Scenario):
 
 
 def write_show(scenario: Scenario, out: str | Path) -> str:
-    out = Path(out)
     map_rgb, overview = render_views(scenario)
     fig, axes = plt.subplots(1, 3, figsize=(15, 5))
     draw_scenario(axes[0], scenario)
@@ -41,14 +38,4 @@ def write_show(scenario: Scenario, out: str | Path) -> str:
     for ax in axes[1:]:
         ax.axis("off")
     fig.tight_layout()
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=".png")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110)
-        os.replace(tmp, out)
-    finally:
-        plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-    return str(out)
+    return save_figure(fig, out)

@@ -1,0 +1,58 @@
+"""The feasibility oracle S(G_i, G_j) of a scenario, with trajectories on demand.
+
+The robots are identical, so S is symmetric: each unordered pair is planned once, as
+(i, j) with i < j, and the label copied to (j, i); a plan for (j, i) is the same motion
+with the robots' roles swapped. The diagonal and same-handle pairs are 0.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from cograsp_ms.candidates import Candidate, require_candidates
+from cograsp_ms.planning.planner import FAST, Plan, PlannerConfig, TransportPlanner
+from cograsp_ms.scenario import Scenario
+
+
+@dataclass
+class Labels:
+    candidates: list[Candidate]
+    S: np.ndarray  # (m, m) uint8
+    reasons: dict[str, int]
+    seconds: float
+
+    def to_json(self) -> dict:
+        return {"candidates": [c.as_list() for c in self.candidates], "S": self.S.astype(int).tolist()}
+
+
+class FeasibilityOracle:
+    def __init__(self, scenario: Scenario, config: PlannerConfig = FAST, candidates: list[Candidate] | None = None):
+        self.scenario = scenario
+        self.candidates = require_candidates(scenario) if candidates is None else candidates
+        self.planner = TransportPlanner(scenario, self.candidates, config)
+
+    def label_all(self, progress=None) -> Labels:
+        start = time.perf_counter()
+        m = len(self.candidates)
+        S = np.zeros((m, m), dtype=np.uint8)
+        reasons: dict[str, int] = {}
+        for i in range(m):
+            for j in range(i + 1, m):
+                plan, reason = self.planner.plan(i, j)
+                S[i, j] = S[j, i] = plan is not None
+                reasons[reason] = reasons.get(reason, 0) + 1
+            if progress is not None:
+                progress(i)
+        return Labels(self.candidates, S, reasons, time.perf_counter() - start)
+
+    def plan(self, i: int, j: int) -> tuple[Plan | None, str]:
+        """The plan of the ordered pair: robot 0 takes candidate i, robot 1 candidate j."""
+        if i > j:
+            plan, reason = self.planner.plan(j, i)
+            if plan is not None:
+                plan = Plan((i, j), plan.path, plan.offsets[::-1].copy(), plan.grasp_local[::-1].copy(), plan.boxes)
+            return plan, reason
+        return self.planner.plan(i, j)
