@@ -76,7 +76,10 @@ def _label(args) -> dict:
     if args.labels_out:
         write_json_atomic(args.labels_out, labels.to_json())
     if not args.json:
-        print(f"{feasible} of {pairs} ordered pairs feasible ({m} candidates), {labels.seconds:.1f} s")
+        if feasible == 0:
+            print(f"no feasible pair: none of the {pairs} ordered pairs of {m} candidates can carry the object to the goal")
+        else:
+            print(f"{feasible} of {pairs} ordered pairs feasible ({m} candidates), {labels.seconds:.1f} s")
     return {"m": m, "pairs": pairs, "feasible": feasible, "seconds": labels.seconds,
             "ms_per_pair": 1000 * labels.seconds / max(pairs, 1)}  # fmt: skip
 

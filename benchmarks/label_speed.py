@@ -1,0 +1,56 @@
+"""Labelling speed of the feasibility oracle on shipped training scenarios.
+
+Prints one JSON object: {"scenarios", "pairs", "ms_per_pair_median", "ms_per_pair_p95",
+"feasible_fraction", "per_scenario": [...]}. Time per scenario covers candidates, the
+shared C-space masks, every pair's screening/search and the trajectory synthesis and
+dense verification of every feasible pair, divided by the m (m - 1) ordered pairs.
+Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S]
+"""
+
+import argparse
+import json
+import time
+
+import numpy as np
+
+from cograsp_ms import specs
+from cograsp_ms.candidates import grasp_candidates
+from cograsp_ms.oracle import FeasibilityOracle
+from cograsp_ms.scenario import Scenario
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--scenarios", type=int, default=6)
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    rng = np.random.default_rng(args.seed)
+    rows = []
+    for k in range(args.scenarios):
+        scene = ("train_a", "train_b")[k % 2]
+        obj = ("long_bar", "rect_panel")[(k // 2) % 2]
+        n_tables = len(specs.load_scene(scene).tables)
+        table, yaw = int(rng.integers(n_tables)), int(rng.integers(24))
+        start = time.perf_counter()
+        scenario = Scenario.load(scene, obj, table, yaw)
+        candidates = grasp_candidates(scenario)
+        labels = FeasibilityOracle(scenario, candidates=candidates).label_all()
+        seconds = time.perf_counter() - start
+        m = len(candidates)
+        pairs = m * (m - 1)
+        rows.append(dict(scene=scene, object=obj, table=table, yaw=yaw, m=m, pairs=pairs, feasible=int(labels.S.sum()),
+                         seconds=round(seconds, 3), ms_per_pair=1000 * seconds / max(pairs, 1), reasons=labels.reasons))  # fmt: skip
+    per_pair = np.array([r["ms_per_pair"] for r in rows])
+    total_pairs = sum(r["pairs"] for r in rows)
+    print(json.dumps({
+        "scenarios": len(rows),
+        "pairs": total_pairs,
+        "ms_per_pair_median": float(np.median(per_pair)),
+        "ms_per_pair_p95": float(np.percentile(per_pair, 95)),
+        "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
+        "per_scenario": rows,
+    }))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,169 @@
+"""Candidates, planner and oracle: soundness, completeness, symmetry, the CLI."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from cograsp_ms.candidates import grasp_candidates
+from cograsp_ms.oracle import FeasibilityOracle
+from cograsp_ms.paths import ASSET_DIR
+from cograsp_ms.planning.trajectory import timed
+from cograsp_ms.scenario import Scenario
+from trajectory_check import check_trajectory_file
+
+CLI = str(Path(sys.executable).with_name("cograsp"))
+
+
+def box(x0, y0, x1, y1):
+    return [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]
+
+
+def write_scene(tmp_path, walls, name="scene.json", bounds=((0, 0), (10, 6)), table=(2.5, 3.0), table_size=(0.8, 0.6)):
+    (bx0, by0), (bx1, by1) = bounds
+    mid = (bx0 + bx1) / 2
+    scene = {
+        "bounds": [list(bounds[0]), list(bounds[1])],
+        "walls": walls,
+        "rooms": [{"id": "west", "polygon": box(bx0, by0, mid, by1), "centre": [(bx0 + mid) / 2, (by0 + by1) / 2], "side": "a"},
+                  {"id": "east", "polygon": box(mid, by0, bx1, by1), "centre": [(mid + bx1) / 2, (by0 + by1) / 2], "side": "b"}],
+        "tables": [{"centre": list(table), "size": list(table_size), "height": 0.28}],
+        "parking": [[bx0 + 0.6, by0 + 0.6, 0.0], [bx0 + 0.6, by1 - 0.6, 0.0]],
+        "orientations": 8,
+    }  # fmt: skip
+    path = tmp_path / name
+    path.write_text(json.dumps(scene))
+    return path
+
+
+def bar_object(tmp_path, length=1.0, width=0.1, name="bar.json"):
+    handles = [[-length / 2, 0], [length / 2, 0], [0, -width / 2], [0, width / 2]]
+    obj = {"polygon": box(-length / 2, -width / 2, length / 2, width / 2), "thickness": 0.02, "mass": 0.6,
+           "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in handles]}  # fmt: skip
+    path = tmp_path / name
+    path.write_text(json.dumps(obj))
+    return path
+
+
+def test_candidate_counts_on_shipped_scenarios():
+    for scene, obj, lo, hi in (("train_a", "long_bar", 20, 150), ("train_b", "rect_panel", 20, 150), ("eval", "asym_panel", 80, 450)):
+        counts = [len(grasp_candidates(Scenario.load(scene, obj, t, 0))) for t in range(6)]
+        assert all(c > 0 for c in counts), (scene, counts)
+        assert lo / 2 <= np.median(counts) <= hi * 1.5, (scene, counts)
+
+
+def test_candidates_are_deterministic_and_well_formed():
+    scenario = Scenario.load("train_a", "long_bar", 0, 3)
+    a, b = grasp_candidates(scenario), grasp_candidates(scenario)
+    assert a == b
+    for c in a:
+        assert np.hypot(c.x_r - c.x_g, c.y_r - c.y_g) == pytest.approx(0.55)
+        facing = np.arctan2(c.y_g - c.y_r, c.x_g - c.x_r)
+        assert np.cos(facing - c.yaw) == pytest.approx(1.0)
+        assert scenario.base_is_free(c.base_pose)
+
+
+def test_open_scene_separated_pair_feasible_and_overlapping_pair_not(tmp_path):
+    # a small table so that bases can stand on every side of a 0.6 m bar
+    scene = write_scene(tmp_path, [], table_size=(0.3, 0.3))
+    scenario = Scenario.load(str(scene), str(bar_object(tmp_path, length=0.6)), 0, 0)
+    oracle = FeasibilityOracle(scenario)
+    cands = oracle.candidates
+    # the two end handles, bases straight out along the bar
+    ends = [min((k for k, c in enumerate(cands) if c.handle == h), key=lambda k: abs(np.sin(cands[k].yaw))) for h in (0, 1)]
+    plan, reason = oracle.plan(*ends)
+    assert plan is not None, reason
+    assert plan.verify(scenario).ok
+    # two candidates of different handles whose footprints overlap
+    from cograsp_ms import robot_model
+
+    overlapping = [(i, j) for i in range(len(cands)) for j in range(len(cands)) if cands[i].handle != cands[j].handle
+                   and robot_model.footprint_polygon(cands[i].base_pose).intersects(robot_model.footprint_polygon(cands[j].base_pose))]  # fmt: skip
+    assert overlapping
+    assert oracle.plan(*overlapping[0]) == (None, "bases_overlap")
+
+
+def test_object_wider_than_the_passage_has_no_feasible_pair(tmp_path):
+    # a wall across the map with a 0.65 m passage; a 0.9 m square never fits through
+    walls = [box(4.9, 0, 5.1, 2.675), box(4.9, 3.325, 5.1, 6)]
+    square = {"polygon": box(-0.45, -0.45, 0.45, 0.45), "thickness": 0.02, "mass": 0.8,
+              "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in ([-0.45, 0], [0.45, 0], [0, -0.45], [0, 0.45])]}  # fmt: skip
+    obj_path = tmp_path / "square.json"
+    obj_path.write_text(json.dumps(square))
+    scene_path = write_scene(tmp_path, walls)
+    run = subprocess.run([CLI, "label", "--scene", str(scene_path), "--object", str(obj_path)], capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0, run.stderr
+    assert "no feasible pair" in run.stdout
+    run = subprocess.run([CLI, "label", "--scene", str(scene_path), "--object", str(obj_path), "--json"], capture_output=True, text=True, timeout=600)
+    assert json.loads(run.stdout.splitlines()[-1])["feasible"] == 0
+
+
+def test_labels_symmetric_deterministic_and_zero_on_same_handle():
+    scenario = Scenario.load("lab", "lab_bar", 0, 0)
+    first = FeasibilityOracle(scenario).label_all()
+    second = FeasibilityOracle(scenario).label_all()
+    S = first.S
+    assert np.array_equal(S, second.S)
+    assert np.array_equal(S, S.T)
+    assert not S.diagonal().any()
+    handles = np.array([c.handle for c in first.candidates])
+    assert not S[handles[:, None] == handles[None, :]].any()
+    assert S.sum() > 0
+
+
+@pytest.mark.parametrize("scene,obj,table,yaw", [("lab", "lab_bar", 0, 0), ("train_a", "long_bar", 2, 5), ("train_b", "rect_panel", 1, 17)])
+def test_trajectory_files_pass_an_independent_check(tmp_path, scene, obj, table, yaw):
+    scenario = Scenario.load(scene, obj, table, yaw)
+    oracle = FeasibilityOracle(scenario)
+    rng = np.random.default_rng(0)
+    m, checked = len(oracle.candidates), 0
+    for _ in range(300):
+        i, j = (int(v) for v in rng.choice(m, size=2, replace=False))
+        plan, _ = oracle.plan(i, j)
+        if plan is None:
+            continue
+        checked += 1
+        out = tmp_path / f"traj_{i}_{j}.json"
+        trajectory = timed(plan)
+        trajectory.write(out)
+        data = json.loads(out.read_text())
+        assert np.diff(data["t"]).max() <= 1 / 50 + 1e-6
+        assert check_trajectory_file(out, ASSET_DIR / "scenes" / f"{scene}.json", ASSET_DIR / "objects" / f"{obj}.json") == []
+        if checked == 3:
+            break
+    assert checked == 3
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    seed=st.integers(0, 10_000),
+    length=st.floats(0.5, 1.2),
+    n_walls=st.integers(1, 4),
+)
+def test_no_reported_trajectory_ever_collides(tmp_path_factory, seed, length, n_walls):
+    """Random walls in an open box: every pair reported feasible passes the independent check."""
+    tmp = tmp_path_factory.mktemp("prop")
+    rng = np.random.default_rng(seed)
+    walls = []
+    for _ in range(n_walls):
+        x, y = rng.uniform(5.5, 9.0), rng.uniform(0.5, 5.5)
+        w, h = rng.uniform(0.1, 1.5), rng.uniform(0.1, 1.5)
+        walls.append(box(x, y, min(x + w, 9.9), min(y + h, 5.9)))
+    scene_path = write_scene(tmp, walls)
+    obj_path = bar_object(tmp, length=length)
+    scenario = Scenario.load(str(scene_path), str(obj_path), 0, int(rng.integers(8)))
+    oracle = FeasibilityOracle(scenario)
+    m = len(oracle.candidates)
+    for _ in range(6):
+        i, j = (int(v) for v in rng.choice(m, size=2, replace=False))
+        plan, _ = oracle.plan(i, j)
+        if plan is None:
+            continue
+        out = tmp / f"t_{i}_{j}.json"
+        timed(plan).write(out)
+        assert check_trajectory_file(out, scene_path, obj_path) == []
