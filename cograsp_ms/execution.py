@@ -1,0 +1,55 @@
+"""`cograsp execute`: plan a pair, time it, and run it in full physics (optionally filmed)."""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+
+import gymnasium as gym
+
+from cograsp_ms.oracle import FeasibilityOracle
+from cograsp_ms.planning.trajectory import timed
+from cograsp_ms.policies.transport_executor import ExecutionResult, TransportExecutor
+from cograsp_ms.scenario import Scenario
+
+
+def make_env(scenario: Scenario, robot_poses, render: bool):
+    return gym.make(
+        "CoGraspTransport-v1", scene=scenario.scene.source, object=scenario.obj.source, table=scenario.table,
+        yaw_rad=scenario.yaw, robot_poses=[list(p) for p in robot_poses], control_mode="pd_joint_pos_base_pose",
+        obs_mode="state", render_mode="rgb_array" if render else None, sim_backend="cpu",
+        render_backend="cpu" if render else "none", max_episode_steps=1_000_000,
+    )  # fmt: skip
+
+
+def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | None = None, oracle: FeasibilityOracle | None = None):
+    """(ExecutionResult, video path or None)."""
+    oracle = oracle or FeasibilityOracle(scenario)
+    plan, reason = oracle.plan(i, j)
+    if plan is None:
+        return ExecutionResult(False, "plan_infeasible", 0.0, 0.0, 0.0, float("nan"), float("nan"), 0.0, 0.0), None
+    trajectory = timed(plan)
+    pair = (oracle.candidates[i], oracle.candidates[j])
+    env = make_env(scenario, [c.base_pose for c in pair], render=video_dir is not None)
+    staging = None
+    if video_dir is not None:
+        from mani_skill.utils.wrappers.record import RecordEpisode
+
+        Path(video_dir).mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=".execute-", dir=video_dir))
+        env = RecordEpisode(env, str(staging), save_trajectory=False, save_video=True, video_fps=env.unwrapped.control_freq, save_on_reset=False)
+    video = None
+    try:
+        env.reset(seed=0)
+        result = TransportExecutor(env, trajectory, (pair[0].handle, pair[1].handle)).run()
+        if staging is not None:
+            name = f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}"
+            env.flush_video(name=name)
+            video = str(Path(video_dir) / f"{name}.mp4")
+            shutil.move(str(staging / f"{name}.mp4"), video)
+    finally:
+        env.close()
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
+    return result, video
