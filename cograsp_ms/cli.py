@@ -118,15 +118,26 @@ def _plan(args) -> dict:
             "segments": plan.path.segments, "min_clearance_m": check.min_clearance_m}  # fmt: skip
 
 
-def _demo(args) -> dict:
-    from cograsp_ms.lift_demo import run_handle_lift
+def _execute(args) -> dict:
+    from cograsp_ms.execution import execute_pair
 
-    result = run_handle_lift(video_dir=args.out)
+    i, j = args.pair
+    result, video = execute_pair(_scenario(args), i, j, video_dir=args.video)
     if not args.json:
-        state = "held" if result.success else "FAILED"
-        print(f"grasp {state}: box lifted {result.lift_m * 100:.1f} cm, handle slip {result.max_slip_m * 1000:.1f} mm")
-        print(f"video: {result.video}")
-    return result.to_json()
+        print(f"pair ({i}, {j}): {result.reason}; slip {result.max_slip_m * 1000:.1f} mm, reach "
+              f"{result.reach_min_m:.3f}-{result.reach_max_m:.3f} m, goal error {result.final_pos_err_m:.3f} m"
+              + (f"; video {video}" if video else ""))  # fmt: skip
+    return {**result.to_json(), "video": video}
+
+
+def _demo(args) -> dict:
+    from cograsp_ms.demo import run_demo
+
+    summary = run_demo(args.out)
+    if not args.json:
+        print(f"{summary['scenario']}: pair {summary['pair']} -> {summary['reason']}")
+        print(f"video: {summary['video']}")
+    return summary
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -155,8 +166,14 @@ def build_parser() -> argparse.ArgumentParser:
     plan.add_argument("--trajectory-out", help="JSON trajectory sampled at 50 Hz")
     plan.set_defaults(handler=_plan)
 
-    demo = sub.add_parser("demo", help="one robot drives up, grasps a 0.6 kg box by its handle and lifts it; writes an mp4")
-    demo.add_argument("--out", default="outputs/demo", help="folder for the video (default: outputs/demo)")
+    execute = sub.add_parser("execute", help="full-physics run of one planned pair")
+    _add_scenario_flags(execute)
+    execute.add_argument("--pair", nargs=2, type=int, required=True, metavar=("I", "J"))
+    execute.add_argument("--video", help="folder for the mp4 (overview camera)")
+    execute.set_defaults(handler=_execute)
+
+    demo = sub.add_parser("demo", help="two robots carry a bar through the lab's 65 cm passage in full physics; writes video + summary")
+    demo.add_argument("--out", default="outputs/demo", help="folder for the video and summary.json (default: outputs/demo)")
     demo.set_defaults(handler=_demo)
 
     for command in sub.choices.values():

@@ -29,3 +29,18 @@ def joint_pos_env():
     env.reset(seed=0)
     yield env
     env.close()
+
+
+def assert_held_only_by_friction(env, actor):
+    """No joint, drive or kinematic body links `actor` to anything; gravity acts on it."""
+    import sapien
+
+    entity = actor._objs[0]
+    bodies = [c for c in entity.components if isinstance(c, sapien.physx.PhysxRigidBaseComponent)]
+    assert len(bodies) == 1 and isinstance(bodies[0], sapien.physx.PhysxRigidDynamicComponent)
+    assert not bodies[0].kinematic and not bodies[0].disable_gravity
+    for scene_entity in env.unwrapped.scene.sub_scenes[0].entities:
+        for comp in scene_entity.components:
+            if isinstance(comp, sapien.physx.PhysxJointComponent):
+                linked = {comp.child.entity, comp.parent.entity if comp.parent is not None else None}
+                assert entity not in linked

@@ -3,6 +3,7 @@
 import pytest
 
 from cograsp_ms.lift_demo import run_handle_lift
+from conftest import assert_held_only_by_friction
 
 
 @pytest.fixture(scope="module")
@@ -22,19 +23,9 @@ def test_holds_five_seconds_without_slip(lift):
 
 
 def test_only_friction_holds_the_box():
-    """No joint, drive or kinematic body links the box to anything."""
     import gymnasium as gym
-    import sapien
 
     env = gym.make("HandleLift-v1", sim_backend="cpu")
     env.reset(seed=0)
-    box = env.unwrapped.box._objs[0]
-    bodies = [c for c in box.components if isinstance(c, sapien.physx.PhysxRigidBaseComponent)]
-    assert len(bodies) == 1 and isinstance(bodies[0], sapien.physx.PhysxRigidDynamicComponent)
-    assert not bodies[0].kinematic and not bodies[0].disable_gravity
-    assert not [c for c in box.components if isinstance(c, sapien.physx.PhysxJointComponent)]
-    for entity in env.unwrapped.scene.sub_scenes[0].entities:
-        for comp in entity.components:
-            if isinstance(comp, sapien.physx.PhysxJointComponent):
-                assert box not in (comp.parent.entity if comp.parent else None, comp.child.entity)
+    assert_held_only_by_friction(env, env.unwrapped.box)
     env.close()

@@ -21,13 +21,14 @@ def test_help_lists_subcommands():
 
 
 @pytest.mark.slow
-def test_demo_writes_video_and_reports_json(tmp_path):
-    out = run("demo", "--out", str(tmp_path / "demo"), "--json")
+def test_demo_writes_video_and_summary(tmp_path):
+    out_dir = tmp_path / "demo"
+    out = run("demo", "--out", str(out_dir), "--json")
     assert out.returncode == 0, out.stderr[-2000:]
     result = json.loads(out.stdout.strip().splitlines()[-1])
-    assert result["success"] is True
+    assert result["success"] is True and result["reason"] == "ok"
     video = Path(result["video"])
     assert video.is_file() and video.stat().st_size > 10_000
-    # nothing but the video is left in the output folder or beside it
-    assert sorted(p.name for p in video.parent.iterdir()) == ["handle_lift.mp4"]
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["demo"]
+    assert json.loads((out_dir / "summary.json").read_text()) == result
+    # nothing half-written is left behind
+    assert sorted(p.name for p in out_dir.iterdir()) == sorted([video.name, "summary.json"])
