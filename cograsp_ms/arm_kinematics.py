@@ -162,6 +162,8 @@ class SerialChain:
             pos_err = target[:3, 3] - pose[:, :3, 3]
             rot_err = rotation_log(target[:3, :3] @ np.swapaxes(pose[:, :3, :3], -1, -2))
             err = np.concatenate([pos_err, rot_err], axis=1)
+            if np.linalg.norm(pos_err[0]) < 0.01 * position_tolerance and np.linalg.norm(rot_err[0]) < 0.01 * rotation_tolerance:
+                break  # the preferred seed has converged: the others cannot win
             jac = self._jacobian(pose[:, :3, 3], axes, origins)
             jjt = jac @ np.swapaxes(jac, -1, -2) + damping**2 * np.eye(6)
             dq = np.swapaxes(jac, -1, -2) @ np.linalg.solve(jjt, err[..., None])
