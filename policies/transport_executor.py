@@ -56,6 +56,7 @@ class TransportExecutor:
         self.arm_q = [np.asarray(a.keyframes["rest"].qpos[3:9], dtype=float) for a in self.agents]
         self.gripper = [1.0, 1.0]
         self.base_target = [a.base_pose_2d[0].cpu().numpy().astype(float) for a in self.agents]
+        self.base_velocity = [np.zeros(3), np.zeros(3)]
         self.steps = 0
         self.max_slip, self.reach_min, self.reach_max = 0.0, np.inf, 0.0
         self.failure: str | None = None
@@ -74,7 +75,7 @@ class TransportExecutor:
 
     def _step(self, check_carry: bool = False):
         action = {
-            f"{a.uid}-{k}": torch.tensor(np.concatenate([self.base_target[k], self.arm_q[k], [self.gripper[k]]]), dtype=torch.float32)[None]
+            f"{a.uid}-{k}": torch.tensor(np.concatenate([self.base_target[k], self.base_velocity[k], self.arm_q[k], [self.gripper[k]]]), dtype=torch.float32)[None]
             for k, a in enumerate(self.agents)
         }
         _, _, _, _, info = self.env.step(action)
@@ -137,11 +138,14 @@ class TransportExecutor:
         # carry: bases follow the timed trajectory at the control rate, arms hold
         t = np.arange(0.0, self.trajectory.duration + self.dt, self.dt)
         tracks = [np.stack([np.interp(t, self.trajectory.t, self.trajectory.robots[:, k, d]) for d in range(3)], axis=1) for k in range(2)]
+        velocities = [np.gradient(track, self.dt, axis=0) for track in tracks]
         for n in range(len(t)):
             self.base_target = [tracks[k][n] for k in range(2)]
+            self.base_velocity = [velocities[k][n] for k in range(2)]
             self._step(check_carry=True)
             if self.failure is not None:
                 break
+        self.base_velocity = [np.zeros(3), np.zeros(3)]
         for _ in range(int(1.0 / self.dt)):  # settle
             self._step(check_carry=self.failure is None)
         if self.failure is None:

@@ -35,7 +35,7 @@ def test_base_pose_mode_reaches_world_pose():
     agent = env.unwrapped.agent
     rest = agent.keyframes["rest"].qpos
     goal = np.array([0.8, -0.5, 0.6])
-    action = torch.tensor(np.concatenate([goal, rest[3:9], [1.0]]), dtype=torch.float32)[None]
+    action = torch.tensor(np.concatenate([goal, np.zeros(3), rest[3:9], [1.0]]), dtype=torch.float32)[None]
     for _ in range(80):
         env.step(action)
     end = agent.base_pose_2d[0].numpy()

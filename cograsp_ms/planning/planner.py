@@ -7,7 +7,9 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    mask of the object poses at which its base, attached as at the grasp, clears walls
    and tables (cspace.py). A pair's free space is the AND of three masks: nothing is
    recomputed per pair.
-2. Single-robot pruning: a pair can only be feasible if each of its candidates alone,
+2. Statics: two friction grasps on vertical handles hold the object only if its centre
+   of mass lies near the line through them (statics.py); other pairs are infeasible
+   whatever the path. Single-robot pruning: a pair can only be feasible if each of its candidates alone,
    attached to the object, can reach the goal. Those m searches are shared by all m^2
    pairs; most infeasible pairs stop here.
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
@@ -47,6 +49,7 @@ from cograsp_ms.planning.formation import compose, relative_pose, transform_poin
 from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.regions import grow_boxes
 from cograsp_ms.planning.search import astar
+from cograsp_ms.planning.statics import can_hold
 from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN, Check, check_samples
 from cograsp_ms.scenario import Scenario
 
@@ -189,6 +192,8 @@ class TransportPlanner:
             return "same_handle"
         if robot_model.footprint_polygon(ci.base_pose).intersects(robot_model.footprint_polygon(cj.base_pose)):
             return "bases_overlap"
+        if not can_hold(self.scenario.obj, ci.handle, cj.handle):
+            return "grasps_cannot_hold"
         if self.config.prune_singles and not (self.single_feasible(i) and self.single_feasible(j)):
             return "single_robot_blocked"
         return None

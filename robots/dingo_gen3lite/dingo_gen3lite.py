@@ -12,6 +12,7 @@ from mani_skill.agents.controllers import (
     PDEEPoseControllerConfig,
     PDJointPosControllerConfig,
     PDJointPosMimicControllerConfig,
+    PDJointPosVelControllerConfig,
     deepcopy_dict,
 )
 from mani_skill.agents.registration import register_agent
@@ -149,8 +150,11 @@ class DingoGen3Lite(BaseAgent):
             damping=1000,
             force_limit=500,
         )
-        # Absolute world-frame base pose (x, y, yaw), for trajectory tracking.
-        base_pd_pose = PDJointPosControllerConfig(
+        # Absolute world-frame base pose (x, y, yaw) plus its velocity as feed-forward, for
+        # trajectory tracking: without the velocity target the damping makes a moving base
+        # lag by damping / stiffness * speed, and two bases lagging differently stretch the
+        # closed chain through the object.
+        base_pd_pose = PDJointPosVelControllerConfig(
             self.base_joint_names,
             None,
             None,
@@ -158,6 +162,8 @@ class DingoGen3Lite(BaseAgent):
             damping=3e3,
             force_limit=2e3,
             normalize_action=False,
+            vel_lower=[-1.3, -1.3, -4.0],
+            vel_upper=[1.3, 1.3, 4.0],
         )
 
         controller_configs = dict(
