@@ -138,6 +138,9 @@ class TransportExecutor:
         # carry: bases follow the timed trajectory at the control rate, arms hold
         t = np.arange(0.0, self.trajectory.duration + self.dt, self.dt)
         tracks = [np.stack([np.interp(t, self.trajectory.t, self.trajectory.robots[:, k, d]) for d in range(3)], axis=1) for k in range(2)]
+        for k, track in enumerate(tracks):
+            # the base's yaw joint is continuous: follow the plan on the branch the base is on
+            track[:, 2] += 2 * np.pi * np.round((self.base_target[k][2] - track[0, 2]) / (2 * np.pi))
         velocities = [np.gradient(track, self.dt, axis=0) for track in tracks]
         for n in range(len(t)):
             self.base_target = [tracks[k][n] for k in range(2)]

@@ -2,7 +2,7 @@
 
 Resolution adapts to the map: about 15k planar cells (5-10 cm, rounded to whole
 centimetres, nodes on multiples of the step from the map corner so round-numbered walls
-and passages fall on grid lines) and as many yaw bins (48-96) as a budget of about a
+and passages fall on grid lines) and as many yaw bins (48-96) as a budget of about two
 million cells allows. A small lab thus gets the fine spacing its 65 cm passage (6.6 cm
 clearance per side for a 51.7 cm base) needs, while large scenes stay cheap.
 """
@@ -25,7 +25,7 @@ class Lattice:
     n_yaw: int
 
     @classmethod
-    def covering(cls, bounds, planar_cells: int = 15000, cell_budget: int = 1_100_000, refine: int = 1) -> Lattice:
+    def covering(cls, bounds, planar_cells: int = 15000, cell_budget: int = 2_200_000, refine: int = 1) -> Lattice:
         (x0, y0), (x1, y1) = bounds
         step = round(min(max(math.sqrt((x1 - x0) * (y1 - y0) / planar_cells), 0.05), 0.10), 2)
         nx, ny = int(math.ceil((x1 - x0) / step)) - 1, int(math.ceil((y1 - y0) / step)) - 1

@@ -23,7 +23,8 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    (the object's convex pieces and both footprints against walls, tables and the map
    bounds, compiled separating-axis test with zero margin) and the reach annulus. A path
    that fails is re-smoothed less; a pair is feasible only with a trajectory that
-   passes. `Plan.verify()` re-checks a plan independently with shapely (verify.py) and
+   passes (the last resort is the lattice path itself, one straight segment per cell
+   step). `Plan.verify()` re-checks a plan independently with shapely (verify.py) and
    measures its clearance.
 
 The formation is rigid (each base keeps its grasp-time pose relative to the object):
@@ -57,7 +58,7 @@ from cograsp_ms.scenario import Scenario
 @dataclass(frozen=True)
 class PlannerConfig:
     planar_cells: int = 15000
-    cell_budget: int = 1_100_000
+    cell_budget: int = 2_200_000
     refine: int = 1
     """Lattice refinement factor (2 = twice the resolution in x, y and yaw)."""
     margin: float = 0.01
@@ -240,6 +241,15 @@ class TransportPlanner:
             last = self.dense_check(plan)
             if last is None:
                 return plan, "ok"
+        # last resort: one straight segment per lattice step, each in its two cells' box
+        cells = origin + index * scale
+        cells[0] = start
+        cell_lo = np.minimum(cells[:-1], cells[1:]) - 0.5 * scale
+        cell_hi = np.maximum(cells[:-1], cells[1:]) + 0.5 * scale
+        plan = Plan(pair, through_waypoints(cells, cell_lo, cell_hi, 0.0), offsets, grasp_local, list(zip(cell_lo, cell_hi)))
+        last = self.dense_check(plan)
+        if last is None:
+            return plan, "ok"
         return None, f"verify_{last}"
 
     def dense_check(self, plan: Plan) -> str | None:
