@@ -8,3 +8,10 @@ SIM_FREQ = 120
 GRASP_SCENE_CONFIG = dict(solver_position_iterations=20, solver_velocity_iterations=4, enable_tgs=True)
 HANDLE_MATERIAL = dict(static_friction=1.0, dynamic_friction=1.0, restitution=0.0)
 """Handles get the same mu ~ 1 as the pads (PHYSICS_NOTES)."""
+
+
+def grasp_sim_config():
+    """ManiSkill SimConfig for tasks that grasp by friction (control at 20 Hz)."""
+    from mani_skill.utils.structs.types import SceneConfig, SimConfig
+
+    return SimConfig(sim_freq=SIM_FREQ, control_freq=20, scene_config=SceneConfig(**GRASP_SCENE_CONFIG))

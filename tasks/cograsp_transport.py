@@ -14,11 +14,10 @@ from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.pose import Pose
-from mani_skill.utils.structs.types import SceneConfig, SimConfig
 
 from cograsp_ms.robots import DingoGen3Lite
 from cograsp_ms.scenario import Scenario
-from cograsp_ms.sim_settings import GRASP_SCENE_CONFIG, SIM_FREQ
+from cograsp_ms.sim_settings import grasp_sim_config
 
 from .scenario_builder import ScenarioSceneBuilder
 
@@ -62,7 +61,7 @@ class CoGraspTransportEnv(BaseEnv):
     # ------------------------------------------------------------------ configuration
     @property
     def _default_sim_config(self):
-        return SimConfig(sim_freq=SIM_FREQ, control_freq=20, scene_config=SceneConfig(**GRASP_SCENE_CONFIG))
+        return grasp_sim_config()
 
     @property
     def _default_sensor_configs(self):

@@ -12,10 +12,9 @@ from mani_skill.utils import sapien_utils
 from mani_skill.utils.building.ground import build_ground
 from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.pose import Pose
-from mani_skill.utils.structs.types import SceneConfig, SimConfig
 
 from cograsp_ms.robots import DingoGen3Lite
-from cograsp_ms.sim_settings import GRASP_SCENE_CONFIG, HANDLE_MATERIAL, SIM_FREQ
+from cograsp_ms.sim_settings import HANDLE_MATERIAL, grasp_sim_config
 
 UPRIGHT_CYLINDER = [np.sqrt(0.5), 0, np.sqrt(0.5), 0]
 """ManiSkill cylinders lie along x; this turns one upright."""
@@ -58,7 +57,7 @@ class HandleLiftEnv(BaseEnv):
 
     @property
     def _default_sim_config(self):
-        return SimConfig(sim_freq=SIM_FREQ, control_freq=20, scene_config=SceneConfig(**GRASP_SCENE_CONFIG))
+        return grasp_sim_config()
 
     @property
     def _default_sensor_configs(self):

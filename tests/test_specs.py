@@ -21,26 +21,24 @@ def write(tmp_path, data, name="spec.json") -> Path:
     return path
 
 
-def object_error(tmp_path, edit) -> str:
-    data = copy.deepcopy(OBJECT)
+def spec_error(tmp_path, template, loader, edit) -> str:
+    """The one-line error of loading `template` after `edit`; it must start with the file."""
+    data = copy.deepcopy(template)
     edit(data)
     path = write(tmp_path, data)
     with pytest.raises(SpecError) as err:
-        load_object(path)
+        loader(path)
     message = str(err.value)
     assert message.startswith(str(path)) and "\n" not in message
     return message
+
+
+def object_error(tmp_path, edit) -> str:
+    return spec_error(tmp_path, OBJECT, load_object, edit)
 
 
 def scene_error(tmp_path, edit) -> str:
-    data = copy.deepcopy(SCENE)
-    edit(data)
-    path = write(tmp_path, data)
-    with pytest.raises(SpecError) as err:
-        load_scene(path)
-    message = str(err.value)
-    assert message.startswith(str(path)) and "\n" not in message
-    return message
+    return spec_error(tmp_path, SCENE, load_scene, edit)
 
 
 def test_shipped_specs_load():
