@@ -4,8 +4,8 @@ For every handle, 60 base positions evenly spaced on a 0.55 m circle around it, 
 facing the handle. A position is kept when the 0.686 x 0.517 m footprint lies in the map,
 clear of walls, tables and the object; when the arm reaches the handle with the gripper
 horizontal at the table's grasp height and at the 0.45 m carry height without folding
-into the chassis; and when the gripper's approach corridor is clear of walls and of the
-other handles.
+into the chassis; and when the open gripper's approach corridor is clear of walls and of
+the other handles.
 """
 
 from __future__ import annotations
@@ -27,6 +27,10 @@ GRASP_RADIUS = 0.55
 APPROACH_BACKOFF = 0.25
 """The gripper approaches from this far before the handle (pre-grasp)."""
 GRIPPER_HALF_WIDTH = 0.05
+"""Half width of the wrist and closed gripper (body 0.090 m wide, ROBOT_FACTS)."""
+OPEN_GRIPPER_HALF_WIDTH = 0.0525 + 0.020 + 0.01
+"""Open pads (0.0525 m travel each) plus pad thickness and a centimetre: what sweeps
+past the neighbouring handles on the way in."""
 FINGERTIP_REACH = 0.03
 """Fingertips reach past the grasp centre by about this much (ROBOT_FACTS: 0.156-0.164 m vs TCP 0.130)."""
 
@@ -74,7 +78,7 @@ def grasp_candidates(scenario: Scenario) -> list[Candidate]:
                 continue
             direction = np.array([-math.cos(a), -math.sin(a)])
             start = np.array([gx, gy]) - APPROACH_BACKOFF * direction
-            corridor = LineString([start, np.array([gx, gy]) + FINGERTIP_REACH * direction]).buffer(GRIPPER_HALF_WIDTH, cap_style="flat")
+            corridor = LineString([start, np.array([gx, gy]) + FINGERTIP_REACH * direction]).buffer(OPEN_GRIPPER_HALF_WIDTH, cap_style="flat")
             arm = LineString([(x, y), (gx, gy)]).buffer(GRIPPER_HALF_WIDTH, cap_style="flat")
             if corridor.intersects(others) or (walls is not None and (walls.intersects(corridor) or walls.intersects(arm))):
                 continue
