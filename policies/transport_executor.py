@@ -16,6 +16,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
+from mani_skill.utils.structs.pose import Pose
 
 from cograsp_ms import robot_model
 from cograsp_ms.planning.trajectory import TimedTrajectory
@@ -60,6 +61,7 @@ class TransportExecutor:
         self.steps = 0
         self.max_slip, self.reach_min, self.reach_max = 0.0, np.inf, 0.0
         self.failure: str | None = None
+        self.arm_limits = [a.robot.get_qlimits()[0, 3:9].cpu().numpy().T for a in self.agents]
 
     # ------------------------------------------------------------------ helpers
     def _handle(self, k: int) -> np.ndarray:
@@ -85,15 +87,16 @@ class TransportExecutor:
         return info
 
     def _check(self, info):
+        handles = self.task.handle_positions[:, list(self.handles)]  # (1, 2, 3), once per step
         for k, agent in enumerate(self.agents):
-            rel = (agent.tcp_pose.inv() * _pose_of(self.task, self.handles[k])).p[0].cpu().numpy()
+            rel = (agent.tcp_pose.inv() * Pose.create_from_pq(handles[:, k])).p[0].cpu().numpy()
             slip = float(np.linalg.norm(rel - self.anchor[k]))
             self.max_slip = max(self.max_slip, slip)
-            base = agent.base_pose_2d[0].cpu().numpy()
-            reach = float(np.linalg.norm(base[:2] - self._handle(k)[:2]))
+            qpos = agent.robot.get_qpos()[0].cpu().numpy()
+            reach = float(np.linalg.norm(qpos[:2] - handles[0, k, :2].cpu().numpy()))
             self.reach_min, self.reach_max = min(self.reach_min, reach), max(self.reach_max, reach)
-            q = agent.robot.get_qpos()[0, 3:9].cpu().numpy()
-            lo, hi = agent.robot.get_qlimits()[0, 3:9].cpu().numpy().T
+            q = qpos[3:9]
+            lo, hi = self.arm_limits[k]
             if not bool(info[f"grasped_by_{k}"][0]):
                 self.failure = "dropped"
             elif slip > SLIP_LIMIT:
@@ -134,7 +137,8 @@ class TransportExecutor:
         for p in lifted:
             p[2] = robot_model.CARRY_HEIGHT
         self._cartesian(handles, lifted, self.lift_s)
-        self.anchor = [(a.tcp_pose.inv() * _pose_of(self.task, self.handles[k])).p[0].cpu().numpy() for k, a in enumerate(self.agents)]
+        handle_poses = [Pose.create_from_pq(self.task.handle_positions[:, h]) for h in self.handles]
+        self.anchor = [(a.tcp_pose.inv() * handle_poses[k]).p[0].cpu().numpy() for k, a in enumerate(self.agents)]
         # carry: bases follow the timed trajectory at the control rate, arms hold
         t = np.arange(0.0, self.trajectory.duration + self.dt, self.dt)
         tracks = [np.stack([np.interp(t, self.trajectory.t, self.trajectory.robots[:, k, d]) for d in range(3)], axis=1) for k in range(2)]
@@ -186,9 +190,3 @@ def approach_now(agent) -> np.ndarray:
     """Horizontal approach direction of an agent's gripper."""
     z = agent.tcp_pose.to_transformation_matrix()[0, :3, 2].cpu().numpy()
     return z[:2] / max(np.linalg.norm(z[:2]), 1e-9)
-
-
-def _pose_of(task, handle: int):
-    from mani_skill.utils.structs.pose import Pose
-
-    return Pose.create_from_pq(task.handle_positions[:, handle])

@@ -24,7 +24,8 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    bounds, compiled separating-axis test with zero margin) and the reach annulus. A path
    that fails is re-smoothed less; a pair is feasible only with a trajectory that
    passes (the last resort is the lattice path itself, one straight segment per cell
-   step). `Plan.verify()` re-checks a plan independently with shapely (verify.py) and
+   step). If even that fails, the cells around the failing pose are blocked for this
+   pair and the search runs again (lazy collision checking, a few rounds). `Plan.verify()` re-checks a plan independently with shapely (verify.py) and
    measures its clearance.
 
 The formation is rigid (each base keeps its grasp-time pose relative to the object):
@@ -69,6 +70,9 @@ class PlannerConfig:
     smoothing: tuple[float, ...] = (0.35, 0.15, 0.0)
     prune_singles: bool = True
     max_box_cells: int = 4000
+    repairs: int = 3
+    """Times a pair is searched again after its trajectory failed the dense check, with
+    the lattice cells around the failing pose blocked (lazy collision checking)."""
 
 
 FAST = PlannerConfig()
@@ -209,10 +213,24 @@ class TransportPlanner:
         cell = self._start_cell(masks)
         if cell is None or not self._coarse_path_exists(i, j, cell):
             return None, "no_path"
-        cells = self._search(masks)
-        if len(cells) == 0:
-            return None, "no_path"
-        return self._trajectory((i, j), masks, cells)
+        reason = "no_path"
+        for _ in range(self.config.repairs + 1):
+            cells = self._search(masks)
+            if len(cells) == 0:
+                return None, reason
+            plan, reason, where = self._trajectory((i, j), masks, cells)
+            if plan is not None:
+                return plan, reason
+            # lazy collision checking: block the cells around the failing pose, search again
+            if masks[2] is self.mask(j):
+                masks[2] = masks[2].copy()
+            self._block_around(masks[2], where)
+        return None, reason
+
+    def _block_around(self, mask: np.ndarray, config: np.ndarray) -> None:
+        lat = self.lattice
+        t, iy, ix = lat.nearest(*config)
+        mask[[(t + d) % lat.n_yaw for d in (-1, 0, 1)], max(iy - 1, 0) : iy + 2, max(ix - 1, 0) : ix + 2] = 0
 
     def _trajectory(self, pair, masks, cells) -> tuple[Plan | None, str]:
         lat = self.lattice
@@ -238,34 +256,39 @@ class TransportPlanner:
         last = None
         for smoothing in self.config.smoothing:
             plan = Plan(pair, through_waypoints(waypoints, lo, hi, smoothing), offsets, grasp_local, list(zip(lo, hi)))
-            last = self.dense_check(plan)
+            last, where = self.dense_check(plan)
             if last is None:
-                return plan, "ok"
+                return plan, "ok", None
         # last resort: one straight segment per lattice step, each in its two cells' box
         cells = origin + index * scale
         cells[0] = start
         cell_lo = np.minimum(cells[:-1], cells[1:]) - 0.5 * scale
         cell_hi = np.maximum(cells[:-1], cells[1:]) + 0.5 * scale
         plan = Plan(pair, through_waypoints(cells, cell_lo, cell_hi, 0.0), offsets, grasp_local, list(zip(cell_lo, cell_hi)))
-        last = self.dense_check(plan)
+        last, where = self.dense_check(plan)
         if last is None:
-            return plan, "ok"
-        return None, f"verify_{last}"
+            return plan, "ok", None
+        return None, f"verify_{last}", where
 
-    def dense_check(self, plan: Plan) -> str | None:
-        """None if every dense sample is collision-free and within reach, else the reason."""
+    def dense_check(self, plan: Plan) -> tuple[str | None, np.ndarray | None]:
+        """(None, None) if every dense sample is collision-free and within reach, else the
+        reason and the object configuration of the first failing sample."""
         obj, bases = plan.poses(plan.sample())
         reach = np.linalg.norm(bases[:, :, :2] - transform_points(obj, plan.grasp_local), axis=2)
-        if reach.min() < robot_model.REACH_MIN or reach.max() > robot_model.REACH_MAX:
-            return "reach"
-        if collides(self._object_body, obj, self._walls).any():
-            return "object_wall"
+        bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
+        if bad.any():
+            return "reach", obj[np.argmax(bad)]
+        bad = collides(self._object_body, obj, self._walls)
+        if bad.any():
+            return "object_wall", obj[np.argmax(bad)]
         (x0, y0), (x1, y1) = self.scenario.scene.bounds
+        corners = np.asarray(robot_model.footprint_polygon((0.0, 0.0, 0.0)).exterior.coords[:4])
         for i in range(2):
-            if collides(self._footprint, bases[:, i], self._base_obstacles).any():
-                return "base_obstacle"
-            corners = np.asarray(robot_model.footprint_polygon((0.0, 0.0, 0.0)).exterior.coords[:4])
+            bad = collides(self._footprint, bases[:, i], self._base_obstacles)
+            if bad.any():
+                return "base_obstacle", obj[np.argmax(bad)]
             world = transform_points(bases[:, i], corners)
-            if world[..., 0].min() < x0 or world[..., 0].max() > x1 or world[..., 1].min() < y0 or world[..., 1].max() > y1:
-                return "out_of_bounds"
-        return None
+            bad = (world[..., 0].min(1) < x0) | (world[..., 0].max(1) > x1) | (world[..., 1].min(1) < y0) | (world[..., 1].max(1) > y1)
+            if bad.any():
+                return "out_of_bounds", obj[np.argmax(bad)]
+        return None, None
