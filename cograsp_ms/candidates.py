@@ -2,7 +2,7 @@
 
 For every handle, 60 base positions evenly spaced on a 0.55 m circle around it, the base
 facing the handle. A position is kept when the 0.686 x 0.517 m footprint lies in the map,
-clear of walls, tables and the object; when the arm reaches the handle with the gripper
+at least 2 cm clear of walls, tables and the object; when the arm reaches the handle with the gripper
 horizontal at the table's grasp height and at the 0.45 m carry height without folding
 into the chassis; and when the open gripper's approach corridor is clear of walls and of
 the other handles.
@@ -24,6 +24,9 @@ from cograsp_ms.specs import SpecError
 
 SAMPLES_PER_HANDLE = 60
 GRASP_RADIUS = 0.55
+BASE_CLEARANCE = 0.02
+"""Gap kept between a candidate's footprint and walls, tables and the object: a base that
+starts touching a table collides with it as soon as it tracks a path."""
 APPROACH_BACKOFF = 0.25
 """The gripper approaches from this far before the handle (pre-grasp)."""
 GRIPPER_HALF_WIDTH = 0.05
@@ -74,7 +77,7 @@ def grasp_candidates(scenario: Scenario) -> list[Candidate]:
         others = shapely.union_all([Point(p).buffer(radius + 0.01) for j, p in enumerate(handles) if j != k])
         for a in angles:
             x, y, yaw = gx + GRASP_RADIUS * math.cos(a), gy + GRASP_RADIUS * math.sin(a), math.atan2(-math.sin(a), -math.cos(a))
-            if not scenario.base_is_free((x, y, yaw)):
+            if not scenario.base_is_free((x, y, yaw), BASE_CLEARANCE):
                 continue
             direction = np.array([-math.cos(a), -math.sin(a)])
             start = np.array([gx, gy]) - APPROACH_BACKOFF * direction

@@ -134,13 +134,16 @@ class Scenario:
         """Union of the tables: obstacles for the bases only (the carried object clears them)."""
         return shapely.union_all([t.shape for t in self.scene.tables])
 
-    def base_is_free(self, base_xy_yaw) -> bool:
+    def base_is_free(self, base_xy_yaw, clearance: float = 0.0) -> bool:
+        """The footprint, grown by `clearance`, lies in the map clear of walls, tables and
+        the object on its table."""
         foot = robot_model.footprint_polygon(base_xy_yaw)
+        grown = foot.buffer(clearance, join_style="mitre") if clearance > 0 else foot
         return (
             self.scene.bounds_shape.contains(foot)
-            and not foot.intersects(self.walls)
-            and not foot.intersects(self.tables)
-            and not foot.intersects(self.object_shape())
+            and not grown.intersects(self.walls)
+            and not grown.intersects(self.tables)
+            and not grown.intersects(self.object_shape())
         )
 
     # ------------------------------------------------------------------ raster

@@ -64,6 +64,8 @@ class PlannerConfig:
     """Lattice refinement factor (2 = twice the resolution in x, y and yaw)."""
     margin: float = 0.01
     """Clearance kept on the lattice (m)."""
+    check_margin: float = 0.005
+    """Clearance the dense check demands of every sample: room for tracking errors."""
     goal_radius: float = 0.10
     yaw_radius: float = 1.0
     """Metres of travel one radian of formation rotation costs in the search."""
@@ -278,13 +280,13 @@ class TransportPlanner:
         bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
         if bad.any():
             return "reach", obj[np.argmax(bad)]
-        bad = collides(self._object_body, obj, self._walls)
+        bad = collides(self._object_body, obj, self._walls, self.config.check_margin)
         if bad.any():
             return "object_wall", obj[np.argmax(bad)]
         (x0, y0), (x1, y1) = self.scenario.scene.bounds
         corners = np.asarray(robot_model.footprint_polygon((0.0, 0.0, 0.0)).exterior.coords[:4])
         for i in range(2):
-            bad = collides(self._footprint, bases[:, i], self._base_obstacles)
+            bad = collides(self._footprint, bases[:, i], self._base_obstacles, self.config.check_margin)
             if bad.any():
                 return "base_obstacle", obj[np.argmax(bad)]
             world = transform_points(bases[:, i], corners)
