@@ -51,9 +51,6 @@ class Lattice:
     def ys(self) -> np.ndarray:
         return self.y0 + self.step * np.arange(self.ny)
 
-    def config(self, t: int, iy: int, ix: int) -> np.ndarray:
-        return np.array([self.x0 + ix * self.step, self.y0 + iy * self.step, -math.pi + t * self.yaw_step])
-
     def nearest(self, x: float, y: float, yaw: float) -> tuple[int, int, int]:
         ix = int(np.clip(round((x - self.x0) / self.step), 0, self.nx - 1))
         iy = int(np.clip(round((y - self.y0) / self.step), 0, self.ny - 1))
