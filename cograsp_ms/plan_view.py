@@ -69,19 +69,11 @@ def draw_swept(ax, scenario: Scenario, trajectory, every: int = 25) -> None:
 
 def save_figure(fig, out) -> str:
     """Write a figure atomically (no half-written file on failure)."""
-    import os
-    import tempfile
-    from pathlib import Path
+    from cograsp_ms.writing import atomic_output
 
-    out = Path(out)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=out.suffix or ".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, out)
+        with atomic_output(out) as tmp:
+            fig.savefig(tmp, dpi=120, format="png")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return str(out)

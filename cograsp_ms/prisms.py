@@ -9,7 +9,6 @@ Mesh files are written once per geometry into a content-addressed cache.
 from __future__ import annotations
 
 import hashlib
-import os
 import tempfile
 from pathlib import Path
 
@@ -17,6 +16,8 @@ import numpy as np
 import shapely
 import trimesh
 from shapely.geometry import Polygon
+
+from cograsp_ms.writing import write_text_atomic
 
 _CACHE = Path(tempfile.gettempdir()) / "cograsp-ms-meshes"
 
@@ -71,9 +72,5 @@ def prism_mesh_file(shape: Polygon, height: float) -> str:
         cw = np.cross(b - a, c - a) < 0
         faces[cw] = faces[cw][:, ::-1]
         mesh = trimesh.creation.extrude_triangulation(vertices, faces, height)
-        _CACHE.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=_CACHE, suffix=".obj")
-        with os.fdopen(fd, "w") as f:
-            f.write(trimesh.exchange.obj.export_obj(mesh))
-        os.replace(tmp, out)
+        write_text_atomic(out, trimesh.exchange.obj.export_obj(mesh))
     return str(out)

@@ -14,6 +14,7 @@ import numpy as np
 
 from cograsp_ms.arm_kinematics import IKResult, SerialChain
 from cograsp_ms.paths import ROBOT_URDF
+from cograsp_ms.writing import write_text_atomic
 
 BASE_JOINTS = ("root_x_axis_joint", "root_y_axis_joint", "root_z_rotation_joint")
 ARM_JOINTS = tuple(f"joint_{i}" for i in range(1, 7))
@@ -110,7 +111,6 @@ def arm_only_urdf(root_link: str = "arm_base_link") -> str:
     derived from the robot URDF; ManiSkill's EE controllers need such a chain for IK.
     Written once per URDF content into the temp directory, atomically."""
     import hashlib
-    import os
     import tempfile
     from pathlib import Path
 
@@ -133,11 +133,7 @@ def arm_only_urdf(root_link: str = "arm_base_link") -> str:
             root.remove(node)
         elif node.tag == "joint" and node.find("child").get("link") not in keep - {root_link}:
             root.remove(node)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=out.parent, suffix=".urdf")
-    with os.fdopen(fd, "wb") as f:
-        f.write(ET.tostring(root))
-    os.replace(tmp, out)
+    write_text_atomic(out, ET.tostring(root, encoding="unicode"))
     return str(out)
 
 
