@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import shutil
-import tempfile
 from pathlib import Path
 
 import gymnasium as gym
 
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.trajectory import timed
+from cograsp_ms.recording import StagedVideo
 from cograsp_ms.policies.transport_executor import ExecutionResult, TransportExecutor
 from cograsp_ms.scenario import Scenario
 
@@ -32,24 +31,18 @@ def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | Non
     trajectory = timed(plan)
     pair = (oracle.candidates[i], oracle.candidates[j])
     env = make_env(scenario, [c.base_pose for c in pair], render=video_dir is not None)
-    staging = None
+    recording = None
     if video_dir is not None:
-        from mani_skill.utils.wrappers.record import RecordEpisode
-
-        Path(video_dir).mkdir(parents=True, exist_ok=True)
-        staging = Path(tempfile.mkdtemp(prefix=".execute-", dir=video_dir))
-        env = RecordEpisode(env, str(staging), save_trajectory=False, save_video=True, video_fps=env.unwrapped.control_freq, save_on_reset=False)
+        recording = StagedVideo(env, video_dir, f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}")
+        env = recording.env
     video = None
     try:
         env.reset(seed=0)
         result = TransportExecutor(env, trajectory, (pair[0].handle, pair[1].handle)).run()
-        if staging is not None:
-            name = f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}"
-            env.flush_video(name=name)
-            video = str(Path(video_dir) / f"{name}.mp4")
-            shutil.move(str(staging / f"{name}.mp4"), video)
+        if recording is not None:
+            video = recording.save()
     finally:
         env.close()
-        if staging is not None:
-            shutil.rmtree(staging, ignore_errors=True)
+        if recording is not None:
+            recording.discard()
     return result, video

@@ -1,13 +1,11 @@
 """Run HandleLift-v1 with its scripted policy and measure whether the grasp held.
 
-Used by `cograsp demo` (with a video) and by the agent's grasp test (without one), so the
-demo shows exactly what the test measures.
+The agent's grasp test measures with it; given a video folder it also films the run, so
+the single-robot grasp can be watched exactly as the test measured it.
 """
 
 from __future__ import annotations
 
-import shutil
-import tempfile
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -15,6 +13,7 @@ import gymnasium as gym
 import numpy as np
 
 from cograsp_ms.policies.handle_lift_policy import HandleLiftPolicy, LiftSchedule
+from cograsp_ms.recording import StagedVideo
 
 
 @dataclass
@@ -42,12 +41,11 @@ def run_handle_lift(video_dir: str | Path | None = None, schedule: LiftSchedule 
         control_mode="pd_joint_pos",
         max_episode_steps=100_000,
     )
-    staging = None
+    recording = None
     if video_dir:
-        from mani_skill.utils.wrappers.record import RecordEpisode
-
-        staging = Path(tempfile.mkdtemp(prefix=".lift-", dir=Path(video_dir).parent if Path(video_dir).parent.exists() else None))
-        env = RecordEpisode(env, str(staging), save_trajectory=False, save_video=True, video_fps=env.unwrapped.control_freq, save_on_reset=False)
+        recording = StagedVideo(env, video_dir, "handle_lift")
+        env = recording.env
+    video = None
     try:
         env.reset(seed=0)
         task = env.unwrapped
@@ -65,15 +63,10 @@ def run_handle_lift(video_dir: str | Path | None = None, schedule: LiftSchedule 
         lift = float(task.box.pose.p[0, 2]) - start_z
         success = bool(info["success"][0]) and grasped
         sim_seconds = steps / task.control_freq
-        video = None
-        if staging is not None:
-            env.flush_video(name="handle_lift")
-            out = Path(video_dir)
-            out.mkdir(parents=True, exist_ok=True)
-            video = str(out / "handle_lift.mp4")
-            shutil.move(str(staging / "handle_lift.mp4"), video)
+        if recording is not None:
+            video = recording.save()
     finally:
         env.close()
-        if staging is not None:
-            shutil.rmtree(staging, ignore_errors=True)
+        if recording is not None:
+            recording.discard()
     return LiftResult(success, lift, max_slip, grasped, schedule.hold, sim_seconds, video)

@@ -122,18 +122,21 @@ class FormationSpace:
         self.cell_yaws = lattice.yaws()[:, None] + half[None, :] * lattice.yaw_step
         bounds = scenario.scene.bounds
         walls = scenario.walls
+        # the bodies and obstacles, as convex pieces (the planner's dense check uses them too)
+        self.object_body = ConvexSet.from_polygons(scenario.carried_pieces())
+        self.object_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes)
+        self.base_body = ConvexSet.from_polygons([robot_model.footprint_polygon((0.0, 0.0, 0.0))])
         self.base_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes + [t.shape for t in scenario.scene.tables])
         self.base_field = DistanceField.of(shapely.union(walls, scenario.tables), bounds)
-        self.object_free = self._object_mask(DistanceField.of(walls, bounds), ConvexSet.from_polygons(scenario.scene.wall_shapes))
+        self.object_free = self._object_mask(DistanceField.of(walls, bounds))
         half_l, half_w = robot_model.FOOTPRINT[0] / 2, robot_model.FOOTPRINT[1] / 2
         self._rect = np.array([[-half_l, -half_w], [half_l, -half_w], [half_l, half_w], [-half_l, half_w]])
         # two circles covering the footprint, two inscribed in it
         self._a_out, self._r_out = half_l / 2, math.hypot(half_l / 2, half_w)
         self._b_in, self._r_in = half_l - half_w, half_w
 
-    def _object_mask(self, field: DistanceField, walls: ConvexSet) -> np.ndarray:
-        lat = self.lattice
-        body = ConvexSet.from_polygons(self.scenario.carried_pieces())
+    def _object_mask(self, field: DistanceField) -> np.ndarray:
+        lat, body, walls = self.lattice, self.object_body, self.object_obstacles
         gx, gy = np.meshgrid(lat.xs(), lat.ys())
         clear = field.at(gx, gy)
         free = np.zeros(lat.shape, dtype=np.uint8)

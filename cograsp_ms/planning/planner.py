@@ -45,7 +45,6 @@ from cograsp_ms import robot_model
 from cograsp_ms.candidates import Candidate
 from cograsp_ms.planning.bezier import BezierPath, through_waypoints
 from cograsp_ms.planning.collision import collides
-from cograsp_ms.planning.convex_sets import ConvexSet
 from cograsp_ms.planning.cspace import FormationSpace
 from cograsp_ms.planning.formation import compose, relative_pose, transform_points
 from cograsp_ms.planning.lattice import Lattice
@@ -130,10 +129,6 @@ class TransportPlanner:
         self._masks: dict[int, np.ndarray] = {}
         self._coarse: dict[int | None, np.ndarray] = {}
         self._single: dict[int, bool] = {}
-        self._object_body = ConvexSet.from_polygons(scenario.carried_pieces())
-        self._walls = ConvexSet.from_polygons(scenario.scene.wall_shapes)
-        self._base_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes + [t.shape for t in scenario.scene.tables])
-        self._footprint = ConvexSet.from_polygons([robot_model.footprint_polygon((0.0, 0.0, 0.0))])
 
     @cached_property
     def space(self) -> FormationSpace:
@@ -280,13 +275,14 @@ class TransportPlanner:
         bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
         if bad.any():
             return "reach", obj[np.argmax(bad)]
-        bad = collides(self._object_body, obj, self._walls, self.config.check_margin)
+        space = self.space
+        bad = collides(space.object_body, obj, space.object_obstacles, self.config.check_margin)
         if bad.any():
             return "object_wall", obj[np.argmax(bad)]
         (x0, y0), (x1, y1) = self.scenario.scene.bounds
-        corners = np.asarray(robot_model.footprint_polygon((0.0, 0.0, 0.0)).exterior.coords[:4])
+        corners = space.base_body.vertices[0]
         for i in range(2):
-            bad = collides(self._footprint, bases[:, i], self._base_obstacles, self.config.check_margin)
+            bad = collides(space.base_body, bases[:, i], space.base_obstacles, self.config.check_margin)
             if bad.any():
                 return "base_obstacle", obj[np.argmax(bad)]
             world = transform_points(bases[:, i], corners)
