@@ -161,3 +161,13 @@ def arm_clear_of_chassis(arm_q, clearance: float = 0.01) -> bool:
     points = np.vstack([origins[0, 2:], pose[0, :3, 3]]) + [0, 0, base_link_height()]
     over = (np.abs(points[:, 0]) <= FOOTPRINT[0] / 2) & (np.abs(points[:, 1]) <= FOOTPRINT[1] / 2)
     return bool(np.all(points[over, 2] >= CHASSIS_TOP + clearance))
+
+
+def face_and_grasp(base_xy_yaw, point, seed) -> np.ndarray:
+    """Arm joints grasping the vertical handle at `point` horizontally, approaching along
+    the line from the base centre (the scripted policies' waypoints); raises if unreachable."""
+    yaw = float(np.arctan2(point[1] - base_xy_yaw[1], point[0] - base_xy_yaw[0]))
+    result = solve_horizontal_grasp(base_xy_yaw, point, yaw, seed=seed)
+    if not result.reachable:
+        raise RuntimeError(f"TCP target {np.round(point, 3)} is unreachable from base {np.round(base_xy_yaw, 3)}")
+    return result.q

@@ -51,12 +51,7 @@ class HandleLiftPolicy:
         self.sag = 0.0
 
     def _ik(self, point) -> np.ndarray:
-        base = self.agent.robot.get_qpos()[0, :3].cpu().numpy()
-        yaw = float(np.arctan2(point[1] - base[1], point[0] - base[0]))
-        result = robot_model.solve_horizontal_grasp(base, point, yaw, seed=self.arm_q)
-        if not result.reachable:
-            raise RuntimeError(f"handle-lift script: TCP target {np.round(point, 3)} is unreachable")
-        return result.q
+        return robot_model.face_and_grasp(self.agent.robot.get_qpos()[0, :3].cpu().numpy(), point, self.arm_q)
 
     def _base_velocity(self) -> np.ndarray:
         """Body-frame (vx, vy, wz) driving the base onto the grasp pose, normalised."""

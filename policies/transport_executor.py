@@ -68,12 +68,7 @@ class TransportExecutor:
         return self.task.handle_positions[0, self.handles[k]].cpu().numpy().astype(float)
 
     def _ik(self, k: int, point) -> np.ndarray:
-        base = self.base_target[k]
-        yaw = float(np.arctan2(point[1] - base[1], point[0] - base[0]))
-        result = robot_model.solve_horizontal_grasp(base, point, yaw, seed=self.arm_q[k])
-        if not result.reachable:
-            raise RuntimeError(f"robot {k}: TCP target {np.round(point, 3)} unreachable")
-        return result.q
+        return robot_model.face_and_grasp(self.base_target[k], point, self.arm_q[k])
 
     def _step(self, check_carry: bool = False):
         action = {
