@@ -52,7 +52,5 @@ class FeasibilityOracle:
         """The plan of the ordered pair: robot 0 takes candidate i, robot 1 candidate j."""
         if i > j:
             plan, reason = self.planner.plan(j, i)
-            if plan is not None:
-                plan = Plan((i, j), plan.path, plan.offsets[::-1].copy(), plan.grasp_local[::-1].copy(), plan.boxes)
-            return plan, reason
+            return (None if plan is None else plan.swapped()), reason
         return self.planner.plan(i, j)

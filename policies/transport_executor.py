@@ -3,8 +3,9 @@
 Both robots: arm to pre-grasp with open grippers, straight approach, close the
 force-limited pads, coordinated lift to the 0.45 m carry height, carry with both bases
 tracking the TOPP-RA-timed trajectory (absolute base-pose PD targets, i.e. feed-forward
-of the timed path plus the drives' feedback) while the arms hold their posture (the plan
-is a rigid formation), coordinated lowering at the goal, release, retreat. Nothing but
+of the timed path plus the drives' feedback) while the arms hold their posture — or,
+where the plan swings a base about its handle, follow IK that keeps the gripper where it
+is on the object — coordinated lowering at the goal, release, retreat. Nothing but
 friction holds the object. Every control step is checked: slip of each handle in its
 gripper frame, both pads in contact, reach annulus, arm joint limits, wall/table contact.
 """
@@ -19,6 +20,7 @@ import torch
 from mani_skill.utils.structs.pose import Pose
 
 from cograsp_ms import robot_model
+from cograsp_ms.planning.formation import relative_pose
 from cograsp_ms.planning.trajectory import TimedTrajectory
 
 SLIP_LIMIT = 0.02
@@ -118,6 +120,25 @@ class TransportExecutor:
             self.arm_q = [self._ik(k, p0 + (p1 - p0) * a) for k, (p0, p1) in enumerate(zip(targets_from, targets_to))]
             self._step(check)
 
+    def _arm_tracks(self, t, tracks) -> list[np.ndarray | None]:
+        """Per carry step, arm joints keeping each TCP fixed in the planned object frame as
+        the base swings about its handle; None for a base whose pose relative to the
+        object never changes (its arm just holds)."""
+        obj = np.stack([np.interp(t, self.trajectory.t, self.trajectory.object[:, d]) for d in range(3)], axis=1)
+        out = []
+        for k, track in enumerate(tracks):
+            if np.ptp(relative_pose(obj, track), axis=0).max() < 1e-4:
+                out.append(None)
+                continue
+            on_object = np.linalg.inv(robot_model.base_frame(obj[0])) @ robot_model.tcp_world_pose(track[0], self.arm_q[k])
+            q, joints = self.arm_q[k], []
+            for frame, base in zip(obj, track):
+                result = robot_model.solve_arm_ik(base, robot_model.base_frame(frame) @ on_object, seed=q)
+                q = result.q if result.reachable else q  # an unreachable target shows up as slip
+                joints.append(q)
+            out.append(np.array(joints))
+        return out
+
     # ------------------------------------------------------------------ run
     def run(self) -> ExecutionResult:
         start_wall = time.perf_counter()
@@ -141,9 +162,11 @@ class TransportExecutor:
             # the base's yaw joint is continuous: follow the plan on the branch the base is on
             track[:, 2] += 2 * np.pi * np.round((self.base_target[k][2] - track[0, 2]) / (2 * np.pi))
         velocities = [np.gradient(track, self.dt, axis=0) for track in tracks]
+        arms = self._arm_tracks(t, tracks)
         for n in range(len(t)):
             self.base_target = [tracks[k][n] for k in range(2)]
             self.base_velocity = [velocities[k][n] for k in range(2)]
+            self.arm_q = [self.arm_q[k] if arms[k] is None else arms[k][n] for k in range(2)]
             self._step(check_carry=True)
             if self.failure is not None:
                 break

@@ -35,6 +35,20 @@ def test_planned_pair_carries_the_object_to_the_goal(tmp_path, scene, obj, table
     assert video is not None and (tmp_path / video.split("/")[-1]).stat().st_size > 10_000
 
 
+@pytest.mark.slow
+def test_pair_whose_base_must_swing_carries_the_object(tmp_path):
+    """A lab pair only the refinement plans: the arm follows the base's swing about the
+    handle by IK and the friction grasp holds."""
+    scenario = Scenario.load("lab", "lab_bar", 0, 0)
+    oracle = FeasibilityOracle(scenario)
+    m = len(oracle.candidates)
+    i, j = next((i, j) for i in range(m) for j in range(i + 1, m) if oracle.plan(i, j)[1] == "ok_swing")
+    result, _ = execute_pair(scenario, i, j, oracle=oracle)
+    assert result.success, result
+    assert result.max_slip_m < 0.02
+    assert result.final_pos_err_m <= 0.25
+
+
 def test_trajectory_forced_through_a_wall_fails_with_collision():
     """Bypass the planner: drive the grasped bar straight east into the lab's dividing wall."""
     scenario = Scenario.load("lab", "lab_bar", 0, 0)

@@ -13,6 +13,7 @@ from hypothesis import strategies as st
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
+from cograsp_ms.planning.planner import PlannerConfig
 from cograsp_ms.planning.trajectory import timed
 from cograsp_ms.scenario import Scenario
 from trajectory_check import check_trajectory_file
@@ -114,6 +115,28 @@ def test_labels_symmetric_deterministic_and_zero_on_same_handle():
     handles = np.array([c.handle for c in first.candidates])
     assert not S[handles[:, None] == handles[None, :]].any()
     assert S.sum() > 0
+
+
+def test_refinement_plans_pairs_a_rigid_formation_cannot_carry(tmp_path):
+    """In the lab some pairs fit through the passage only if a base swings about its handle:
+    the rigid planner rejects them, the refinement plans them, and its plans pass both
+    dense checks and the independent file check. Refinement only ever adds pairs."""
+    scenario = Scenario.load("lab", "lab_bar", 0, 0)
+    flexible = FeasibilityOracle(scenario)
+    rigid = FeasibilityOracle(scenario, PlannerConfig(swing_deg=(0.0,)), candidates=flexible.candidates)
+    S_flexible, S_rigid = flexible.label_all(), rigid.label_all()
+    assert S_flexible.reasons.get("ok_swing", 0) > 0 and "ok_swing" not in S_rigid.reasons
+    assert np.all(S_flexible.S >= S_rigid.S)
+    swinging = np.argwhere(S_flexible.S > S_rigid.S)
+    assert len(swinging) == 2 * S_flexible.reasons["ok_swing"]
+    for i, j in swinging[:2]:
+        plan, reason = flexible.plan(int(i), int(j))
+        assert reason == "ok_swing" and plan.swings
+        assert np.abs(plan.path.control[..., 3:]).max() <= np.deg2rad(30) + 1e-9
+        assert plan.verify(scenario).ok
+        out = tmp_path / f"swing_{i}_{j}.json"
+        timed(plan).write(out)
+        assert check_trajectory_file(out, ASSET_DIR / "scenes" / "lab.json", ASSET_DIR / "objects" / "lab_bar.json") == []
 
 
 @pytest.mark.parametrize("scene,obj,table,yaw", [("lab", "lab_bar", 0, 0), ("train_a", "long_bar", 2, 5), ("train_b", "rect_panel", 1, 17)])

@@ -1,5 +1,6 @@
 """Where the two bases are for an object configuration: each base keeps the pose it had
-relative to the object at the grasp (a rigid formation)."""
+relative to the object at the grasp (a rigid formation), possibly swung about its
+grasped handle by an angle beta (formation flexibility)."""
 
 from __future__ import annotations
 
@@ -7,20 +8,30 @@ import numpy as np
 
 
 def relative_pose(frame, pose) -> np.ndarray:
-    """`pose` (x, y, yaw) expressed in `frame` (x, y, yaw)."""
-    fx, fy, fyaw = frame
-    c, s = np.cos(fyaw), np.sin(fyaw)
-    dx, dy = pose[0] - fx, pose[1] - fy
-    return np.array([c * dx + s * dy, -s * dx + c * dy, pose[2] - fyaw])
+    """`pose` (x, y, yaw) expressed in `frame` (x, y, yaw); both may be (N, 3) arrays."""
+    frame, pose = np.asarray(frame, dtype=float), np.asarray(pose, dtype=float)
+    c, s = np.cos(frame[..., 2]), np.sin(frame[..., 2])
+    dx, dy = pose[..., 0] - frame[..., 0], pose[..., 1] - frame[..., 1]
+    return np.stack([c * dx + s * dy, -s * dx + c * dy, pose[..., 2] - frame[..., 2]], axis=-1)
 
 
 def compose(frames: np.ndarray, offset) -> np.ndarray:
     """World poses (N, 3) of a body at `offset` in each object frame of `frames` (N, 3)."""
-    frames = np.atleast_2d(frames)
+    frames, offset = np.atleast_2d(frames), np.asarray(offset, dtype=float)
     c, s = np.cos(frames[:, 2]), np.sin(frames[:, 2])
-    x = frames[:, 0] + c * offset[0] - s * offset[1]
-    y = frames[:, 1] + s * offset[0] + c * offset[1]
-    return np.stack([x, y, frames[:, 2] + offset[2]], axis=1)
+    x = frames[:, 0] + c * offset[..., 0] - s * offset[..., 1]
+    y = frames[:, 1] + s * offset[..., 0] + c * offset[..., 1]
+    return np.stack([x, y, frames[:, 2] + offset[..., 2]], axis=1)
+
+
+def swung(offset, anchor, beta) -> np.ndarray:
+    """A base's pose in the object frame, (3,) or (N, 3) for an array of angles, after
+    swinging by `beta` about the grasped handle at `anchor` (object frame): it keeps its
+    distance to the handle and keeps facing it."""
+    beta = np.asarray(beta, dtype=float)
+    dx, dy = offset[0] - anchor[0], offset[1] - anchor[1]
+    c, s = np.cos(beta), np.sin(beta)
+    return np.stack([anchor[0] + c * dx - s * dy, anchor[1] + s * dx + c * dy, offset[2] + beta], axis=-1)
 
 
 def transform_points(frames: np.ndarray, points: np.ndarray) -> np.ndarray:

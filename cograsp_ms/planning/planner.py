@@ -28,31 +28,38 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    pair and the search runs again (lazy collision checking, a few rounds). `Plan.verify()` re-checks a plan independently with shapely (verify.py) and
    measures its clearance.
 
-The formation is rigid (each base keeps its grasp-time pose relative to the object):
-the reach annulus and the formation constraint hold by construction and the formation
-term F of the paper's objective is zero. Pairs whose rigid search fails go to a
-refinement that lets each base swing about its handle (refinement.py).
+The fast path is a rigid formation (each base keeps its grasp-time pose relative to the
+object): the reach annulus and the formation constraint hold by construction and the
+formation term F of the paper's objective is zero. Pairs whose rigid search fails go to a
+refinement that lets each base swing about its handle (swing.py): the same search over
+(swing mode of base 0, swing mode of base 1, object cell), one mask per candidate and
+mode, each swing costing `swing_weight` (the paper's w_F) times its arc, so the
+formation flexes only where it must. The path then carries both swing angles as two more
+Bezier coordinates and the dense check adds base against base.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 from cograsp_ms import robot_model
-from cograsp_ms.candidates import Candidate
-from cograsp_ms.planning.bezier import BezierPath, through_waypoints
+from cograsp_ms.candidates import GRASP_RADIUS, Candidate
+from cograsp_ms.planning.bezier import through_waypoints
 from cograsp_ms.planning.collision import collides
 from cograsp_ms.planning.cspace import FormationSpace
-from cograsp_ms.planning.formation import compose, relative_pose, transform_points
+from cograsp_ms.planning.formation import relative_pose, swung, transform_points
 from cograsp_ms.planning.lattice import Lattice
+from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.regions import grow_boxes
-from cograsp_ms.planning.search import astar
+from cograsp_ms.planning.search import astar, decode
 from cograsp_ms.planning.statics import can_hold
-from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN, Check, check_samples
+from cograsp_ms.planning.swing import compatible_modes, usable_modes
 from cograsp_ms.scenario import Scenario
+
+__all__ = ["FAST", "REFERENCE", "Plan", "PlannerConfig", "TransportPlanner"]
 
 
 @dataclass(frozen=True)
@@ -74,46 +81,25 @@ class PlannerConfig:
     repairs: int = 3
     """Times a pair is searched again after its trajectory failed the dense check, with
     the lattice cells around the failing pose blocked (lazy collision checking)."""
+    swing_deg: tuple[float, ...] = (-30.0, 0.0, 30.0)
+    """Swing modes of each base about its handle for the refinement; (0.0,) = rigid only."""
+    swing_weight: float = 20.0
+    """w_F: metres of travel that one metre of swing arc costs in the search."""
 
 
 FAST = PlannerConfig()
 REFERENCE = PlannerConfig(refine=2, prune_singles=False)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
+_RIGID = np.ones((1, 1), dtype=np.uint8)
 
-@dataclass
-class Plan:
-    """A verified transport of the object from its table to the goal."""
 
-    pair: tuple[int, int]
-    path: BezierPath
-    offsets: np.ndarray  # (2, 3) bases in the object frame
-    grasp_local: np.ndarray  # (2, 2) grasped handles in the object frame
-    boxes: list = field(default_factory=list)  # convex regions (lo, hi) in (x, y, yaw)
-
-    def sample(self, max_step: float = MAX_STEP, max_turn: float = MAX_TURN) -> np.ndarray:
-        """Path parameters dense enough that no centre moves more than max_step and no yaw
-        more than max_turn between samples."""
-        radius = float(np.max(np.linalg.norm(self.offsets[:, :2], axis=1)))
-        pieces = []
-        for k, c in enumerate(self.path.control):
-            d = np.diff(c, axis=0)
-            speed = 3 * float(np.max(np.linalg.norm(d[:, :2], axis=1) + radius * np.abs(d[:, 2])))
-            turn = 3 * float(np.max(np.abs(d[:, 2])))
-            n = max(int(math.ceil(max(speed / max_step, turn / max_turn) * 1.05)), 1)
-            pieces.append(k + np.arange(n) / n)
-        pieces.append(np.array([float(self.path.segments)]))
-        return np.concatenate(pieces)
-
-    def poses(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Object frames (N, 3) and base poses (N, 2, 3) at path parameters s."""
-        obj = self.path(s)
-        return obj, np.stack([compose(obj, o) for o in self.offsets], axis=1)
-
-    def verify(self, scenario: Scenario) -> Check:
-        """Independent dense check (shapely) with the clearance measured."""
-        obj, bases = self.poses(self.sample())
-        return check_samples(scenario, obj, bases, self.grasp_local)
+def _pooled(fine: np.ndarray) -> np.ndarray:
+    """A mask (..., T, Y, X) pooled over 2x2x2 blocks with "any" (optimistic)."""
+    t, y, x = (n // 2 * 2 for n in fine.shape[-3:])
+    lead = fine.shape[:-3]
+    blocks = fine[..., :t, :y, :x].reshape(*lead, t // 2, 2, y // 2, 2, x // 2, 2)
+    return blocks.max(axis=(-5, -3, -1))
 
 
 class TransportPlanner:
@@ -126,34 +112,53 @@ class TransportPlanner:
         self.offsets = [relative_pose(self.start, c.base_pose) for c in candidates]
         handles_local = np.array([h.position for h in scenario.obj.handles])
         self.grasp_local = [handles_local[c.handle] for c in candidates]
+        self.betas = np.unique(np.deg2rad(np.append(config.swing_deg, 0.0)))
+        self.unswung = int(np.flatnonzero(self.betas == 0.0)[0])
+        self.swing_costs = config.swing_weight * GRASP_RADIUS * np.diff(self.betas)
         self._masks: dict[int, np.ndarray] = {}
-        self._coarse: dict[int | None, np.ndarray] = {}
+        self._modes: dict[int, np.ndarray] = {}
+        self._coarse: dict = {}
         self._single: dict[int, bool] = {}
 
     @cached_property
     def space(self) -> FormationSpace:
         return FormationSpace(self.scenario, self.lattice, self.config.margin)
 
+    @property
+    def flexible(self) -> bool:
+        return len(self.betas) > 1
+
     def mask(self, i: int) -> np.ndarray:
+        """Object poses at which candidate i's unswung base (and the object) are clear."""
         if i not in self._masks:
             self._masks[i] = self.space.base_mask(self.offsets[i])
         return self._masks[i]
 
-    def coarse(self, i: int | None) -> np.ndarray:
-        """Candidate i's mask (the object's for None) pooled over 2x2x2 blocks with "any"."""
-        if i not in self._coarse:
-            fine = self.space.object_free if i is None else self.mask(i)
-            t, y, x = (n // 2 * 2 for n in fine.shape)
-            self._coarse[i] = fine[:t, :y, :x].reshape(t // 2, 2, y // 2, 2, x // 2, 2).max(axis=(1, 3, 5))
-        return self._coarse[i]
+    def modes(self, i: int) -> np.ndarray:
+        """(K, T, Y, X): candidate i's mask in each swing mode (zeros where unusable)."""
+        if i not in self._modes:
+            usable = usable_modes(self.scenario.carried_outline, self.offsets[i], self.grasp_local[i], self.betas)
+            stack = np.zeros((len(self.betas), *self.lattice.shape), dtype=np.uint8)
+            for k, beta in enumerate(self.betas):
+                if k == self.unswung:
+                    stack[k] = self.mask(i)
+                elif usable[k]:
+                    stack[k] = self.space.base_mask(swung(self.offsets[i], self.grasp_local[i], beta))
+            self._modes[i] = stack
+            self._masks[i] = stack[self.unswung]  # share the memory
+        return self._modes[i]
 
-    def _coarse_path_exists(self, i: int, j: int, cell) -> bool:
-        lat, goal = self.lattice, self.scenario.goal
-        start = np.array([min(c // 2, n - 1) for c, n in zip(cell, self.coarse(None).shape)])
-        slack = lat.step * math.sqrt(2) / 2
-        path = astar(self.coarse(None), self.coarse(i), self.coarse(j), start, goal[0], goal[1], self.config.goal_radius + slack,
-                     lat.x0 + lat.step / 2, lat.y0 + lat.step / 2, 2 * lat.step, 2 * lat.yaw_step, self.config.yaw_radius)  # fmt: skip
-        return len(path) > 0
+    def _stack(self, i: int | None, flexible: bool) -> np.ndarray:
+        if i is None:
+            return self.space.object_free[None]
+        return self.modes(i) if flexible else self.mask(i)[None]
+
+    def coarse(self, i: int | None, flexible: bool = False) -> np.ndarray:
+        """Candidate i's mode stack (the object's for None) pooled with "any"."""
+        key = (i, flexible and i is not None)
+        if key not in self._coarse:
+            self._coarse[key] = _pooled(self._stack(i, flexible))
+        return self._coarse[key]
 
     # ------------------------------------------------------------------ search
     def _start_cell(self, masks) -> tuple[int, int, int] | None:
@@ -172,19 +177,30 @@ class TransportPlanner:
                 return cell
         return None
 
-    def _search(self, masks) -> np.ndarray:
-        cell = self._start_cell(masks)
-        if cell is None:
-            return np.empty(0, dtype=np.int64)
+    def _search(self, free, stack_a, stack_b, allowed, cell, coarse: bool = False) -> np.ndarray:
+        """A* states from `cell` with both bases unswung (fine lattice or its 2x pooling)."""
         lat, goal = self.lattice, self.scenario.goal
-        a, b, c = (masks + [masks[-1]] * 3)[:3]
-        return astar(a, b, c, np.array(cell), goal[0], goal[1], self.config.goal_radius,
-                     lat.x0, lat.y0, lat.step, lat.yaw_step, self.config.yaw_radius)  # fmt: skip
+        k = 2 if coarse else 1
+        start = [min(c // k, n - 1) for c, n in zip(cell, free.shape)]
+        start += [self.unswung if len(stack_a) > 1 else 0, self.unswung if len(stack_b) > 1 else 0]
+        shift, radius = (lat.step / 2, self.config.goal_radius + lat.step * math.sqrt(2) / 2) if coarse else (0.0, self.config.goal_radius)
+        return astar(free, stack_a, stack_b, allowed, self.swing_costs, self.swing_costs, np.array(start), goal[0], goal[1], radius,
+                     lat.x0 + shift, lat.y0 + shift, k * lat.step, k * lat.yaw_step, self.config.yaw_radius)  # fmt: skip
 
     def single_feasible(self, i: int) -> bool:
-        """Can candidate i's base, attached alone to the object, carry it to the goal?"""
+        """Can candidate i's base, attached alone to the object (swinging if it must), carry
+        it to the goal? A pair needs this of both its candidates."""
         if i not in self._single:
-            self._single[i] = len(self._search([self.space.object_free, self.mask(i)])) > 0
+            free = self.space.object_free
+            feasible = False
+            for flexible in (False, True) if self.flexible else (False,):
+                stack = self._stack(i, flexible)
+                cell = self._start_cell([free, stack[self.unswung if flexible else 0]])
+                allowed = np.ones((len(stack), 1), dtype=np.uint8)
+                if cell is not None and len(self._search(free, stack, free[None], allowed, cell)) > 0:
+                    feasible = True
+                    break
+            self._single[i] = feasible
         return self._single[i]
 
     def screen(self, i: int, j: int) -> str | None:
@@ -202,66 +218,100 @@ class TransportPlanner:
 
     # ------------------------------------------------------------------ plan
     def plan(self, i: int, j: int) -> tuple[Plan | None, str]:
-        """A verified plan for the ordered pair (i, j), or None and the reason."""
+        """A verified plan for the ordered pair (i, j), or None and the reason. Reason
+        "ok" for a rigid formation, "ok_swing" for one the refinement had to flex."""
         reason = self.screen(i, j)
         if reason is not None:
             return None, reason
-        masks = [self.space.object_free, self.mask(i), self.mask(j)]
-        cell = self._start_cell(masks)
-        if cell is None or not self._coarse_path_exists(i, j, cell):
+        plan, reason = self._attempt(i, j, flexible=False)
+        if plan is None and self.flexible:
+            plan, reason = self._attempt(i, j, flexible=True)
+            if plan is not None:
+                reason = "ok_swing"
+        return plan, reason
+
+    def _attempt(self, i: int, j: int, flexible: bool) -> tuple[Plan | None, str]:
+        free, stack_a, stack_b = self.space.object_free, self._stack(i, flexible), self._stack(j, flexible)
+        allowed = _RIGID
+        if flexible:
+            allowed = compatible_modes([self.offsets[i], self.offsets[j]], [self.grasp_local[i], self.grasp_local[j]], self.betas)
+        first = self.unswung if flexible else 0
+        cell = self._start_cell([free, stack_a[first], stack_b[first]])
+        if cell is None:
             return None, "no_path"
-        reason = "no_path"
+        coarse = self._search(self.coarse(None)[0], self.coarse(i, flexible), self.coarse(j, flexible), allowed, cell, coarse=True)
+        if len(coarse) == 0:
+            return None, "no_path"
+        reason, blocked = "no_path", False
         for _ in range(self.config.repairs + 1):
-            cells = self._search(masks)
-            if len(cells) == 0:
+            states = self._search(free, stack_a, stack_b, allowed, cell)
+            if len(states) == 0:
                 return None, reason
-            plan, reason, where = self._trajectory((i, j), masks, cells)
+            plan, reason, where = self._trajectory((i, j), (free, stack_a, stack_b), states)
             if plan is not None:
                 return plan, reason
             # lazy collision checking: block the cells around the failing pose, search again
-            if masks[2] is self.mask(j):
-                masks[2] = masks[2].copy()
-            self._block_around(masks[2], where)
+            if not blocked:
+                stack_b, blocked = stack_b.copy(), True
+            layer = int(np.argmin(np.abs(self.betas - where[4]))) if flexible else 0
+            self._block_around(stack_b[layer], where)
         return None, reason
 
     def _block_around(self, mask: np.ndarray, config: np.ndarray) -> None:
         lat = self.lattice
-        t, iy, ix = lat.nearest(*config)
+        t, iy, ix = lat.nearest(*config[:3])
         mask[[(t + d) % lat.n_yaw for d in (-1, 0, 1)], max(iy - 1, 0) : iy + 2, max(ix - 1, 0) : ix + 2] = 0
 
-    def _trajectory(self, pair, masks, cells) -> tuple[Plan | None, str]:
-        lat = self.lattice
-        t_idx, rem = np.divmod(cells, lat.ny * lat.nx)
-        y_idx, x_idx = np.divmod(rem, lat.nx)
+    def _trajectory(self, pair, masks, states) -> tuple[Plan | None, str, np.ndarray | None]:
+        """Bezier synthesis of a lattice path: convex boxes grown along each run of constant
+        swing modes, a swing-in-place segment between runs, then the dense check."""
+        lat, (free, stack_a, stack_b) = self.lattice, masks
+        t_idx, y_idx, x_idx, mode_a, mode_b = decode(states, lat.shape, len(stack_b))
+        betas_a = self.betas if len(stack_a) > 1 else np.zeros(1)
+        betas_b = self.betas if len(stack_b) > 1 else np.zeros(1)
         # unwrap yaw indices so the path turns continuously
         steps = (np.diff(t_idx) + lat.n_yaw // 2) % lat.n_yaw - lat.n_yaw // 2
         t_unwrapped = t_idx[0] + np.concatenate([[0], np.cumsum(steps)])
-        junctions, boxes = grow_boxes(*masks, t_unwrapped, y_idx, x_idx, self.config.max_box_cells)
-        origin = np.array([lat.x0, lat.y0, -math.pi])
-        scale = np.array([lat.step, lat.step, lat.yaw_step])
-        index = np.stack([x_idx, y_idx, t_unwrapped], axis=1).astype(float)
-        waypoints = origin + index[junctions] * scale
-        lo = origin + (np.stack([boxes[:, 4], boxes[:, 2], boxes[:, 0]], axis=1) - 0.5) * scale
-        hi = origin + (np.stack([boxes[:, 5], boxes[:, 3], boxes[:, 1]], axis=1) + 0.5) * scale
+        origin = np.array([lat.x0, lat.y0, -math.pi, 0.0, 0.0])
+        scale = np.array([lat.step, lat.step, lat.yaw_step, 0.0, 0.0])
+        half = np.array([0.5, 0.5, 0.5, 0.0, 0.0]) * scale
+        configs = origin + np.stack([x_idx, y_idx, t_unwrapped, np.zeros_like(x_idx), np.zeros_like(x_idx)], axis=1) * scale
+        configs[:, 3], configs[:, 4] = betas_a[mode_a], betas_b[mode_b]
+        changes = np.flatnonzero((np.diff(mode_a) != 0) | (np.diff(mode_b) != 0)) + 1
+        runs = zip(np.concatenate([[0], changes]), np.concatenate([changes, [len(states)]]))
+        points, lo, hi = [], [], []
+        for begin, end in runs:
+            if points:  # swing in place from the previous run's last cell
+                a, b = configs[begin - 1], configs[begin]
+                lo.append(np.minimum(a, b) - half)
+                hi.append(np.maximum(a, b) + half)
+            junctions, boxes = grow_boxes(free, stack_a[mode_a[begin]], stack_b[mode_b[begin]], t_unwrapped[begin:end],
+                                          y_idx[begin:end], x_idx[begin:end], self.config.max_box_cells)  # fmt: skip
+            points.extend(begin + junctions)
+            for t_lo, t_hi, y_lo, y_hi, x_lo, x_hi in boxes:
+                corner_lo = origin + np.array([x_lo, y_lo, t_lo, 0, 0]) * scale - half
+                corner_hi = origin + np.array([x_hi, y_hi, t_hi, 0, 0]) * scale + half
+                corner_lo[3:] = corner_hi[3:] = configs[begin, 3:]
+                lo.append(corner_lo)
+                hi.append(corner_hi)
+        waypoints, lo, hi = configs[points], np.array(lo), np.array(hi)
         # start exactly at the object's pose on its table (yaw on the same branch)
-        start = self.start.copy()
+        start = np.concatenate([self.start, [0.0, 0.0]])
         start[2] = waypoints[0, 2] + (start[2] - waypoints[0, 2] + math.pi) % (2 * math.pi) - math.pi
         waypoints[0] = start
         lo[0], hi[0] = np.minimum(lo[0], start), np.maximum(hi[0], start)
         offsets = np.array([self.offsets[k] for k in pair])
         grasp_local = np.array([self.grasp_local[k] for k in pair])
-        last = None
         for smoothing in self.config.smoothing:
             plan = Plan(pair, through_waypoints(waypoints, lo, hi, smoothing), offsets, grasp_local, list(zip(lo, hi)))
             last, where = self.dense_check(plan)
             if last is None:
                 return plan, "ok", None
         # last resort: one straight segment per lattice step, each in its two cells' box
-        cells = origin + index * scale
-        cells[0] = start
-        cell_lo = np.minimum(cells[:-1], cells[1:]) - 0.5 * scale
-        cell_hi = np.maximum(cells[:-1], cells[1:]) + 0.5 * scale
-        plan = Plan(pair, through_waypoints(cells, cell_lo, cell_hi, 0.0), offsets, grasp_local, list(zip(cell_lo, cell_hi)))
+        configs[0] = start
+        cell_lo = np.minimum(configs[:-1], configs[1:]) - half
+        cell_hi = np.maximum(configs[:-1], configs[1:]) + half
+        plan = Plan(pair, through_waypoints(configs, cell_lo, cell_hi, 0.0), offsets, grasp_local, list(zip(cell_lo, cell_hi)))
         last, where = self.dense_check(plan)
         if last is None:
             return plan, "ok", None
@@ -269,24 +319,31 @@ class TransportPlanner:
 
     def dense_check(self, plan: Plan) -> tuple[str | None, np.ndarray | None]:
         """(None, None) if every dense sample is collision-free and within reach, else the
-        reason and the object configuration of the first failing sample."""
-        obj, bases = plan.poses(plan.sample())
+        reason and the configuration (object x, y, yaw, swings) of the first failing sample."""
+        s = plan.sample()
+        configs = plan.path(s)
+        obj, bases = plan.poses(s)
         reach = np.linalg.norm(bases[:, :, :2] - transform_points(obj, plan.grasp_local), axis=2)
         bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
         if bad.any():
-            return "reach", obj[np.argmax(bad)]
+            return "reach", configs[np.argmax(bad)]
         space = self.space
         bad = collides(space.object_body, obj, space.object_obstacles, self.config.check_margin)
         if bad.any():
-            return "object_wall", obj[np.argmax(bad)]
+            return "object_wall", configs[np.argmax(bad)]
         (x0, y0), (x1, y1) = self.scenario.scene.bounds
         corners = space.base_body.vertices[0]
         for i in range(2):
             bad = collides(space.base_body, bases[:, i], space.base_obstacles, self.config.check_margin)
             if bad.any():
-                return "base_obstacle", obj[np.argmax(bad)]
+                return "base_obstacle", configs[np.argmax(bad)]
             world = transform_points(bases[:, i], corners)
             bad = (world[..., 0].min(1) < x0) | (world[..., 0].max(1) > x1) | (world[..., 1].min(1) < y0) | (world[..., 1].max(1) > y1)
             if bad.any():
-                return "out_of_bounds", obj[np.argmax(bad)]
+                return "out_of_bounds", configs[np.argmax(bad)]
+        if plan.swings:  # a rigid formation keeps its bases apart by construction
+            other = relative_pose(bases[:, 0], bases[:, 1])
+            bad = collides(space.base_body, other, space.base_body, self.config.check_margin)
+            if bad.any():
+                return "base_base", configs[np.argmax(bad)]
         return None, None

@@ -1,8 +1,8 @@
 """TOPP-RA time parameterisation of the two bases' paths (toppra: path, constraints and
 algorithm as separate objects).
 
-The geometric path is the exact formation path: the object's Bezier curve mapped through
-each base's rigid offset, with analytic first and second derivatives, so the timed
+The geometric path is the exact formation path: the plan's Bezier curve (object pose and
+swing angles) mapped to each base's pose, with analytic first and second derivatives, so the timed
 motion is the verified one. Limits are the Dingo-O's (ROBOT_FACTS, DC control_omni.yaml)
 scaled down for carrying: friction grasps and a compliant closed chain want gentle
 accelerations (PHYSICS_NOTES carried at <= 0.5 m/s and 0.5 m/s^2).
@@ -18,7 +18,7 @@ import toppra.algorithm as algo
 import toppra.constraint as constraint
 from toppra.interpolator import AbstractGeometricPath
 
-from cograsp_ms.planning.bezier import BezierPath
+from cograsp_ms.planning.plan import Plan
 
 ta.setup_logging("WARNING")
 
@@ -35,14 +35,22 @@ class CarryLimits:
 
 
 class FormationGeometricPath(AbstractGeometricPath):
-    """Both bases' (x, y, yaw) along the object path, six degrees of freedom."""
+    """Both bases' (x, y, yaw) along the plan's path, six degrees of freedom.
 
-    def __init__(self, path: BezierPath, offsets: np.ndarray):
-        self.path, self.offsets = path, np.asarray(offsets, dtype=float)
+    With object pose (q, theta), handle h and handle-to-base vector d (object frame, at
+    zero swing) and swing beta: base = q + R(theta) h + R(phi) d, yaw = phi + const,
+    phi = theta + beta; derivatives follow by the chain rule (J = rotation by 90 deg).
+    """
+
+    def __init__(self, plan: Plan):
+        self.path = plan.path
+        self.anchors = np.asarray(plan.grasp_local, dtype=float)
+        self.arms = np.asarray(plan.offsets, dtype=float)[:, :2] - self.anchors
+        self.yaw_offsets = np.asarray(plan.offsets, dtype=float)[:, 2]
 
     @property
     def dof(self) -> int:
-        return 3 * len(self.offsets)
+        return 3 * len(self.anchors)
 
     @property
     def path_interval(self):
@@ -51,25 +59,39 @@ class FormationGeometricPath(AbstractGeometricPath):
     def __call__(self, path_positions, order: int = 0):
         s = np.atleast_1d(np.asarray(path_positions, dtype=float))
         q, dq, ddq = self.path(s), self.path.derivative(s), self.path.second_derivative(s)
-        c, sn = np.cos(q[:, 2]), np.sin(q[:, 2])
         out = []
-        for ox, oy, oyaw in self.offsets:
-            rx, ry = c * ox - sn * oy, sn * ox + c * oy  # offset rotated into the world
+        for k, (h, d) in enumerate(zip(self.anchors, self.arms)):
+            h_w, d_w = _rotated(h, q[:, 2]), _rotated(d, q[:, 2] + q[:, 3 + k])  # handle and arm in the world
+            w, dw = dq[:, 2], ddq[:, 2]  # object yaw rate and its derivative
+            p, dp = dq[:, 2] + dq[:, 3 + k], ddq[:, 2] + ddq[:, 3 + k]  # base yaw rate and its derivative
             if order == 0:
-                out.append(np.stack([q[:, 0] + rx, q[:, 1] + ry, q[:, 2] + oyaw], axis=1))
+                xy, yaw = q[:, :2] + h_w + d_w, q[:, 2] + q[:, 3 + k] + self.yaw_offsets[k]
             elif order == 1:
-                out.append(np.stack([dq[:, 0] - ry * dq[:, 2], dq[:, 1] + rx * dq[:, 2], dq[:, 2]], axis=1))
+                xy, yaw = dq[:, :2] + _perp(h_w) * w[:, None] + _perp(d_w) * p[:, None], p
             else:
-                w, dw = dq[:, 2], ddq[:, 2]
-                out.append(np.stack([ddq[:, 0] - ry * dw - rx * w**2, ddq[:, 1] + rx * dw - ry * w**2, dw], axis=1))
+                xy = ddq[:, :2] + _perp(h_w) * dw[:, None] - h_w * (w**2)[:, None] + _perp(d_w) * dp[:, None] - d_w * (p**2)[:, None]
+                yaw = dp
+            out.append(np.concatenate([xy, yaw[:, None]], axis=1))
         result = np.concatenate(out, axis=1)
         return result[0] if np.ndim(path_positions) == 0 else result
 
 
-def time_parameterise(path: BezierPath, offsets: np.ndarray, limits: CarryLimits = CarryLimits()):
+def _rotated(v, angle) -> np.ndarray:
+    """(N, 2): vector v rotated by each angle."""
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([c * v[0] - s * v[1], s * v[0] + c * v[1]], axis=1)
+
+
+def _perp(v) -> np.ndarray:
+    """J v: each row rotated by +90 degrees."""
+    return np.stack([-v[:, 1], v[:, 0]], axis=1)
+
+
+def time_parameterise(plan: Plan, limits: CarryLimits = CarryLimits()):
     """(gridpoints s_i, times t_i) of the time-optimal parameterisation under the limits,
     starting and ending at rest; between gridpoints the path acceleration is constant."""
-    geometric = FormationGeometricPath(path, offsets)
+    geometric = FormationGeometricPath(plan)
+    path, offsets = plan.path, plan.offsets
     per_base_v = [limits.velocity, limits.velocity, limits.yaw_rate]
     per_base_a = [limits.acceleration, limits.acceleration, limits.yaw_acceleration]
     vlim = np.array(per_base_v * len(offsets))

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from cograsp_ms.planning.formation import transform_points
-from cograsp_ms.planning.planner import Plan
+from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.timing import CarryLimits, sample_times, time_parameterise
 from cograsp_ms.writing import write_json_atomic
 
@@ -42,7 +42,7 @@ class TimedTrajectory:
 
 
 def timed(plan: Plan, rate: float = 50.0, limits: CarryLimits = CarryLimits()) -> TimedTrajectory:
-    gridpoints, times, speeds = time_parameterise(plan.path, plan.offsets, limits)
+    gridpoints, times, speeds = time_parameterise(plan, limits)
     t, s = sample_times(gridpoints, times, speeds, rate)
     obj, bases = plan.poses(s)
     grasp_points = transform_points(obj[:1], plan.grasp_local)[0]

@@ -1,0 +1,69 @@
+"""A planned transport: the configuration path q(s) = (object x, y, yaw, swing of base 0,
+swing of base 1) as cubic Bezier segments, and where that puts both bases.
+
+Each base sits at its grasp-time pose relative to the object, swung about its grasped
+handle by its swing angle (zero all along for a rigid formation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from cograsp_ms.planning.bezier import BezierPath
+from cograsp_ms.planning.formation import compose, swung
+from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN, Check, check_samples
+from cograsp_ms.scenario import Scenario
+
+
+@dataclass
+class Plan:
+    """A verified transport of the object from its table to the goal."""
+
+    pair: tuple[int, int]
+    path: BezierPath  # dim 5: object (x, y, yaw), swing angle of each base
+    offsets: np.ndarray  # (2, 3) unswung bases in the object frame
+    grasp_local: np.ndarray  # (2, 2) grasped handles in the object frame
+    boxes: list = field(default_factory=list)  # convex regions (lo, hi) of the path's segments
+
+    @property
+    def swings(self) -> bool:
+        """Does the formation flex (some base swings about its handle) anywhere?"""
+        return bool(np.any(np.abs(self.path.control[..., 3:]) > 1e-9))
+
+    def swapped(self) -> Plan:
+        """The same motion with the robots' roles exchanged."""
+        control = self.path.control[..., [0, 1, 2, 4, 3]]
+        boxes = [(lo[[0, 1, 2, 4, 3]], hi[[0, 1, 2, 4, 3]]) for lo, hi in self.boxes]
+        return replace(self, pair=self.pair[::-1], path=BezierPath(control), offsets=self.offsets[::-1].copy(),
+                       grasp_local=self.grasp_local[::-1].copy(), boxes=boxes)  # fmt: skip
+
+    def sample(self, max_step: float = MAX_STEP, max_turn: float = MAX_TURN) -> np.ndarray:
+        """Path parameters dense enough that no centre moves more than max_step and no yaw
+        more than max_turn between samples."""
+        arms = np.linalg.norm(self.offsets[:, :2] - self.grasp_local, axis=1)
+        radius = float(np.max(np.linalg.norm(self.grasp_local, axis=1) + arms))
+        pieces = []
+        for k, c in enumerate(self.path.control):
+            d = np.abs(np.diff(c, axis=0))
+            swing = np.max(d[:, 3:] * arms, axis=1)
+            speed = 3 * float(np.max(np.linalg.norm(d[:, :2], axis=1) + radius * d[:, 2] + swing))
+            turn = 3 * float(np.max(d[:, 2] + np.max(d[:, 3:], axis=1)))
+            n = max(int(math.ceil(max(speed / max_step, turn / max_turn) * 1.05)), 1)
+            pieces.append(k + np.arange(n) / n)
+        pieces.append(np.array([float(self.path.segments)]))
+        return np.concatenate(pieces)
+
+    def poses(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Object frames (N, 3) and base poses (N, 2, 3) at path parameters s."""
+        q = self.path(s)
+        obj = q[:, :3]
+        bases = [compose(obj, swung(self.offsets[k], self.grasp_local[k], q[:, 3 + k])) for k in range(2)]
+        return obj, np.stack(bases, axis=1)
+
+    def verify(self, scenario: Scenario) -> Check:
+        """Independent dense check (shapely) with the clearance measured."""
+        obj, bases = self.poses(self.sample())
+        return check_samples(scenario, obj, bases, self.grasp_local)
