@@ -1,7 +1,8 @@
 """Labelling speed of the feasibility oracle on shipped training scenarios.
 
 Prints one JSON object: {"scenarios", "pairs", "ms_per_pair_median", "ms_per_pair_p95",
-"feasible_fraction", "per_scenario": [...]}. Time per scenario covers candidates, the
+"feasible_fraction", "swinging_pairs", "per_scenario": [...]}; "swinging_pairs" counts the
+feasible ordered pairs only the formation-flexibility refinement found. Time per scenario covers candidates, the
 shared C-space masks, every pair's screening/search and the trajectory synthesis and
 dense verification of every feasible pair, divided by the m (m - 1) ordered pairs.
 Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S]
@@ -48,6 +49,7 @@ def main():
         "ms_per_pair_median": float(np.median(per_pair)),
         "ms_per_pair_p95": float(np.percentile(per_pair, 95)),
         "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
+        "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
         "per_scenario": rows,
     }))
 

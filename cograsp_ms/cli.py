@@ -73,14 +73,16 @@ def _label(args) -> dict:
         bar.close()
     pairs = m * (m - 1)
     feasible = int(labels.S.sum())
+    swinging = 2 * labels.reasons.get("ok_swing", 0)
     if args.labels_out:
         write_json_atomic(args.labels_out, labels.to_json())
     if not args.json:
         if feasible == 0:
             print(f"no feasible pair: none of the {pairs} ordered pairs of {m} candidates can carry the object to the goal")
         else:
-            print(f"{feasible} of {pairs} ordered pairs feasible ({m} candidates), {labels.seconds:.1f} s")
-    return {"m": m, "pairs": pairs, "feasible": feasible, "seconds": labels.seconds,
+            print(f"{feasible} of {pairs} ordered pairs feasible ({m} candidates; {swinging} need a base to swing "
+                  f"about its handle), {labels.seconds:.1f} s")  # fmt: skip
+    return {"m": m, "pairs": pairs, "feasible": feasible, "swinging": swinging, "seconds": labels.seconds,
             "ms_per_pair": 1000 * labels.seconds / max(pairs, 1)}  # fmt: skip
 
 
@@ -97,7 +99,7 @@ def _plan(args) -> dict:
     if plan is None:
         if not args.json:
             print(f"pair ({i}, {j}) is infeasible: {reason}")
-        return {"feasible": False, "reason": reason, "duration_s": None, "segments": 0, "min_clearance_m": None}
+        return {"feasible": False, "reason": reason, "duration_s": None, "segments": 0, "min_clearance_m": None, "swings": False}
     check = plan.verify(oracle.scenario)
     trajectory = timed(plan)
     if args.trajectory_out:
@@ -113,9 +115,11 @@ def _plan(args) -> dict:
         draw_swept(ax, oracle.scenario, trajectory)
         save_figure(fig, args.plot)
     if not args.json:
-        print(f"pair ({i}, {j}): {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance {check.min_clearance_m * 100:.1f} cm")
+        formation = "flexible (a base swings about its handle)" if plan.swings else "rigid"
+        print(f"pair ({i}, {j}): {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance "
+              f"{check.min_clearance_m * 100:.1f} cm, {formation} formation")  # fmt: skip
     return {"feasible": bool(check.ok), "reason": check.reason, "duration_s": trajectory.duration,
-            "segments": plan.path.segments, "min_clearance_m": check.min_clearance_m}  # fmt: skip
+            "segments": plan.path.segments, "min_clearance_m": check.min_clearance_m, "swings": plan.swings}  # fmt: skip
 
 
 def _execute(args) -> dict:

@@ -63,7 +63,7 @@ def astar(free, modes_a, modes_b, allowed, swing_a, swing_b, start, goal_x, goal
     layer = nt * ny * nx
     n = ka * kb * layer
     g = np.full(n, np.inf, dtype=np.float32)
-    parent = np.full(n, -1, dtype=np.int64)
+    parent = np.full(n, -1, dtype=np.int32)  # states fit: at most 25 modes x 2.2M cells x 8 (reference)
     closed = np.zeros(n, dtype=np.uint8)
     keys = np.empty(1 << 16)
     vals = np.empty(1 << 16, dtype=np.int64)
