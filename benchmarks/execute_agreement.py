@@ -2,8 +2,9 @@
 
 Samples feasible pairs across the shipped training scenarios and executes each in
 CoGraspTransport-v1 on the CPU backend (no rendering). Prints one JSON object with the
-success rate and every run's reason and measured maxima.
-Run: .venv/bin/python benchmarks/execute_agreement.py [--pairs 30] [--seed 0]
+success rate and every run's reason and measured maxima. With --swinging only pairs that
+the formation-flexibility refinement planned (a base swings about its handle) are run.
+Run: .venv/bin/python benchmarks/execute_agreement.py [--pairs 30] [--seed 0] [--swinging]
 """
 
 import argparse
@@ -24,6 +25,7 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--pairs", type=int, default=30)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--swinging", action="store_true")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     runs, start = [], time.perf_counter()
@@ -33,16 +35,18 @@ def main():
         scenario = Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
         oracle = FeasibilityOracle(scenario)
         m = len(oracle.candidates)
-        for _ in range(200):
+        for _ in range(5000 if args.swinging else 200):
             i, j = (int(v) for v in rng.choice(m, size=2, replace=False))
-            if oracle.plan(i, j)[0] is not None:
+            plan, reason = oracle.plan(i, j)
+            if plan is not None and (reason == "ok_swing" or not args.swinging):
                 result, _ = execute_pair(scenario, i, j, oracle=oracle)
-                runs.append(dict(scene=scene, object=obj, table=scenario.table, yaw=round(scenario.yaw, 4), pair=[i, j], **result.to_json()))
+                runs.append(dict(scene=scene, object=obj, table=scenario.table, yaw=round(scenario.yaw, 4), pair=[i, j], swings=plan.swings, **result.to_json()))
                 print(json.dumps(runs[-1]), flush=True, file=__import__("sys").stderr)
                 break
     ok = [r for r in runs if r["success"]]
     print(json.dumps({
         "runs": len(runs),
+        "swinging": sum(r["swings"] for r in runs),
         "success_rate": len(ok) / len(runs),
         "failures": [r for r in runs if not r["success"]],
         "max_slip_m": max(r["max_slip_m"] for r in runs),

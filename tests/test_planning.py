@@ -14,6 +14,7 @@ from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
 from cograsp_ms.planning.planner import PlannerConfig
+from cograsp_ms.planning.timing import CarryLimits, FormationGeometricPath
 from cograsp_ms.planning.trajectory import timed
 from cograsp_ms.scenario import Scenario
 from trajectory_check import check_trajectory_file
@@ -135,8 +136,16 @@ def test_refinement_plans_pairs_a_rigid_formation_cannot_carry(tmp_path):
         assert np.abs(plan.path.control[..., 3:]).max() <= np.deg2rad(30) + 1e-9
         assert plan.verify(scenario).ok
         out = tmp_path / f"swing_{i}_{j}.json"
-        timed(plan).write(out)
+        trajectory = timed(plan)
+        trajectory.write(out)
         assert check_trajectory_file(out, ASSET_DIR / "scenes" / "lab.json", ASSET_DIR / "objects" / "lab_bar.json") == []
+        # TOPP-RA saw the swinging bases' true derivatives: the sampled motion keeps the limits
+        geometric, s, h = FormationGeometricPath(plan), np.linspace(0.01, plan.path.segments - 0.01, 400), 1e-5
+        assert np.allclose(geometric(s, 1), (geometric(s + h) - geometric(s - h)) / (2 * h), atol=1e-4)
+        assert np.allclose(geometric(s, 2), (geometric(s + h, 1) - geometric(s - h, 1)) / (2 * h), atol=1e-3)
+        rate = np.abs(np.diff(trajectory.robots, axis=0)) / np.diff(trajectory.t)[:, None, None]
+        limits = CarryLimits()
+        assert rate[..., :2].max() <= 1.05 * limits.velocity and rate[..., 2].max() <= 1.05 * limits.yaw_rate
 
 
 @pytest.mark.parametrize("scene,obj,table,yaw", [("lab", "lab_bar", 0, 0), ("train_a", "long_bar", 2, 5), ("train_b", "rect_panel", 1, 17)])

@@ -9,9 +9,9 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    recomputed per pair.
 2. Statics: two friction grasps on vertical handles hold the object only if its centre
    of mass lies near the line through them (statics.py); other pairs are infeasible
-   whatever the path. Single-robot pruning: a pair can only be feasible if each of its candidates alone,
-   attached to the object, can reach the goal. Those m searches are shared by all m^2
-   pairs; most infeasible pairs stop here.
+   whatever the path. Single-robot pruning: a pair can only be feasible if each of its
+   candidates alone, attached to the object (swinging if it must), can reach the goal.
+   Those m searches are shared by all m^2 pairs; most infeasible pairs stop here.
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
    first on a 2x coarser lattice whose cells are free if any of their eight fine cells
    is (optimistic, so "no coarse path" proves "no fine path" and ends most infeasible
@@ -21,12 +21,13 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    boxes, C1 at the joints and at rest at both ends (bezier.py).
 5. Dense exact verification: samples at most 1 cm / 1 degree apart, exact polygons
    (the object's convex pieces and both footprints against walls, tables and the map
-   bounds, compiled separating-axis test with zero margin) and the reach annulus. A path
-   that fails is re-smoothed less; a pair is feasible only with a trajectory that
+   bounds, compiled separating-axis test keeping `check_margin`) and the reach annulus.
+   A path that fails is re-smoothed less; a pair is feasible only with a trajectory that
    passes (the last resort is the lattice path itself, one straight segment per cell
    step). If even that fails, the cells around the failing pose are blocked for this
-   pair and the search runs again (lazy collision checking, a few rounds). `Plan.verify()` re-checks a plan independently with shapely (verify.py) and
-   measures its clearance.
+   pair and the search runs again (lazy collision checking, a few rounds).
+   `Plan.verify()` re-checks a plan independently with shapely (verify.py) and measures
+   its clearance.
 
 The fast path is a rigid formation (each base keeps its grasp-time pose relative to the
 object): the reach annulus and the formation constraint hold by construction and the
