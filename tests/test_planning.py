@@ -148,6 +148,32 @@ def test_refinement_plans_pairs_a_rigid_formation_cannot_carry(tmp_path):
         assert rate[..., :2].max() <= 1.05 * limits.velocity and rate[..., 2].max() <= 1.05 * limits.yaw_rate
 
 
+def test_candidates_wedged_at_the_start_are_planned_on_the_finer_lattice(tmp_path):
+    """On an evaluation scene a table stands close to the wall: some bases can leave it only
+    through gaps the 9 cm lattice does not resolve. The fallback lattice (twice as fine)
+    plans them; without it their pairs would be labelled infeasible."""
+    scenario = Scenario.load("eval", "t_panel", 2, 6)
+    oracle = FeasibilityOracle(scenario)
+    planner = oracle.planner
+    m = len(oracle.candidates)
+    wedged = [k for k in range(m) if planner.single_feasible(k) and planner.on_fine_lattice(k)]
+    assert wedged
+    k = wedged[-1]
+    for j in range(m):
+        if planner.screen(k, j) is None:
+            plan, _ = oracle.plan(j, k)
+            if plan is not None:
+                break
+    else:
+        raise AssertionError("no feasible pair with a wedged candidate")
+    assert plan.verify(scenario).ok
+    out = tmp_path / "wedged.json"
+    timed(plan).write(out)
+    assert check_trajectory_file(out, ASSET_DIR / "scenes" / "eval.json", ASSET_DIR / "objects" / "t_panel.json") == []
+    coarse_only = FeasibilityOracle(scenario, PlannerConfig(fallback_refine=1), candidates=oracle.candidates)
+    assert coarse_only.plan(j, k) == (None, "single_robot_blocked")
+
+
 @pytest.mark.parametrize("scene,obj,table,yaw", [("lab", "lab_bar", 0, 0), ("train_a", "long_bar", 2, 5), ("train_b", "rect_panel", 1, 17)])
 def test_trajectory_files_pass_an_independent_check(tmp_path, scene, obj, table, yaw):
     scenario = Scenario.load(scene, obj, table, yaw)

@@ -11,7 +11,10 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    of mass lies near the line through them (statics.py); other pairs are infeasible
    whatever the path. Single-robot pruning: a pair can only be feasible if each of its
    candidates alone, attached to the object (swinging if it must), can reach the goal.
-   Those m searches are shared by all m^2 pairs; most infeasible pairs stop here.
+   Those m searches are shared by all m^2 pairs; most infeasible pairs stop here. A
+   candidate that fails alone is tried again on a lattice twice as fine (built only when
+   a scenario needs it: tight spots between a table and a wall), and if it passes there
+   its pairs are planned on that lattice.
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
    first on a 2x coarser lattice whose cells are free if any of their eight fine cells
    is (optimistic, so "no coarse path" proves "no fine path" and ends most infeasible
@@ -42,7 +45,7 @@ Bezier coordinates and the dense check adds base against base.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -86,10 +89,14 @@ class PlannerConfig:
     """Swing modes of each base about its handle for the refinement; (0.0,) = rigid only."""
     swing_weight: float = 20.0
     """w_F: metres of travel that one metre of swing arc costs in the search."""
+    fallback_refine: int = 2
+    """A candidate that cannot carry the object alone on this lattice is tried again on
+    one this many times finer (tight spots between tables and walls), and its pairs are
+    then planned there; 1 = no fallback."""
 
 
 FAST = PlannerConfig()
-REFERENCE = PlannerConfig(refine=2, prune_singles=False)
+REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
@@ -120,10 +127,17 @@ class TransportPlanner:
         self._modes: dict[int, np.ndarray] = {}
         self._coarse: dict = {}
         self._single: dict[int, bool] = {}
+        self._fine_only: set[int] = set()
 
     @cached_property
     def space(self) -> FormationSpace:
         return FormationSpace(self.scenario, self.lattice, self.config.margin)
+
+    @cached_property
+    def fine(self) -> TransportPlanner:
+        """The same planner on the fallback lattice, built on first need."""
+        refine = self.config.refine * self.config.fallback_refine
+        return TransportPlanner(self.scenario, self.candidates, replace(self.config, refine=refine, fallback_refine=1))
 
     @property
     def flexible(self) -> bool:
@@ -201,8 +215,15 @@ class TransportPlanner:
                 if cell is not None and len(self._search(free, stack, free[None], allowed, cell)) > 0:
                     feasible = True
                     break
+            if not feasible and self.config.fallback_refine > 1 and self.fine.single_feasible(i):
+                self._fine_only.add(i)
+                feasible = True
             self._single[i] = feasible
         return self._single[i]
+
+    def on_fine_lattice(self, i: int) -> bool:
+        """Was candidate i (and so every pair with it) handed to the fallback lattice?"""
+        return i in self._fine_only
 
     def screen(self, i: int, j: int) -> str | None:
         """Reason the pair is infeasible without a search, or None."""
@@ -224,6 +245,8 @@ class TransportPlanner:
         reason = self.screen(i, j)
         if reason is not None:
             return None, reason
+        if self._fine_only & {i, j}:
+            return self.fine.plan(i, j)
         plan, reason = self._attempt(i, j, flexible=False)
         if plan is None and self.flexible:
             plan, reason = self._attempt(i, j, flexible=True)
