@@ -12,9 +12,10 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    whatever the path. Single-robot pruning: a pair can only be feasible if each of its
    candidates alone, attached to the object (swinging if it must), can reach the goal.
    Those m searches are shared by all m^2 pairs; most infeasible pairs stop here. A
-   candidate that fails alone is tried again on a lattice twice as fine (built only when
-   a scenario needs it: tight spots between a table and a wall), and if it passes there
-   its pairs are planned on that lattice.
+   candidate that fails alone although the object alone gets through, and whose base
+   starts closer to a wall or table than one lattice step, is tried again on a lattice
+   twice as fine (built only when a scenario needs it: bases wedged between a table and
+   a wall); if it passes there its pairs are planned on that lattice.
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
    first on a 2x coarser lattice whose cells are free if any of their eight fine cells
    is (optimistic, so "no coarse path" proves "no fine path" and ends most infeasible
@@ -49,6 +50,8 @@ from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
+import shapely
+
 from cograsp_ms import robot_model
 from cograsp_ms.candidates import GRASP_RADIUS, Candidate
 from cograsp_ms.planning.bezier import through_waypoints
@@ -206,20 +209,38 @@ class TransportPlanner:
         """Can candidate i's base, attached alone to the object (swinging if it must), carry
         it to the goal? A pair needs this of both its candidates."""
         if i not in self._single:
-            free = self.space.object_free
-            feasible = False
-            for flexible in (False, True) if self.flexible else (False,):
-                stack = self._stack(i, flexible)
-                cell = self._start_cell([free, stack[self.unswung if flexible else 0]])
-                allowed = np.ones((len(stack), 1), dtype=np.uint8)
-                if cell is not None and len(self._search(free, stack, free[None], allowed, cell)) > 0:
-                    feasible = True
-                    break
-            if not feasible and self.config.fallback_refine > 1 and self.fine.single_feasible(i):
+            formations = (False, True) if self.flexible else (False,)
+            feasible = self._object_reaches_goal and any(self._single_search(i, flexible) for flexible in formations)
+            if not feasible and self._worth_a_finer_lattice(i) and self.fine.single_feasible(i):
                 self._fine_only.add(i)
                 feasible = True
             self._single[i] = feasible
         return self._single[i]
+
+    def _single_search(self, i: int, flexible: bool) -> bool:
+        free, stack = self.space.object_free, self._stack(i, flexible)
+        cell = self._start_cell([free, stack[self.unswung if flexible else 0]])
+        allowed = np.ones((len(stack), 1), dtype=np.uint8)
+        return cell is not None and len(self._search(free, stack, free[None], allowed, cell)) > 0
+
+    def _worth_a_finer_lattice(self, i: int) -> bool:
+        """A candidate that fails alone goes to the fallback lattice only where that can
+        help: the object alone gets through, and the base starts closer to a wall or table
+        than one lattice step (a gap this lattice cannot resolve)."""
+        if self.config.fallback_refine <= 1 or not self._object_reaches_goal:
+            return False  # nothing attached to the object gets through where the object cannot
+        footprint = robot_model.footprint_polygon(self.candidates[i].base_pose)
+        return footprint.distance(self._base_obstacles) < self.lattice.step
+
+    @cached_property
+    def _object_reaches_goal(self) -> bool:
+        free = self.space.object_free
+        cell = self._start_cell([free])
+        return cell is not None and len(self._search(free, free[None], free[None], _RIGID, cell)) > 0
+
+    @cached_property
+    def _base_obstacles(self):
+        return shapely.union(self.scenario.walls, self.scenario.tables)
 
     def on_fine_lattice(self, i: int) -> bool:
         """Was candidate i (and so every pair with it) handed to the fallback lattice?"""
