@@ -8,7 +8,7 @@ import gymnasium as gym
 
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.trajectory import timed
-from cograsp_ms.recording import StagedVideo
+from cograsp_ms.recording import Filming
 from cograsp_ms.policies.transport_executor import ExecutionResult, TransportExecutor
 from cograsp_ms.scenario import Scenario
 
@@ -31,18 +31,7 @@ def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | Non
     trajectory = timed(plan)
     pair = (oracle.candidates[i], oracle.candidates[j])
     env = make_env(scenario, [c.base_pose for c in pair], render=video_dir is not None)
-    recording = None
-    if video_dir is not None:
-        recording = StagedVideo(env, video_dir, f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}")
-        env = recording.env
-    video = None
-    try:
-        env.reset(seed=0)
-        result = TransportExecutor(env, trajectory, (pair[0].handle, pair[1].handle)).run()
-        if recording is not None:
-            video = recording.save()
-    finally:
-        env.close()
-        if recording is not None:
-            recording.discard()
-    return result, video
+    with Filming(env, video_dir, f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}") as film:
+        film.env.reset(seed=0)
+        result = TransportExecutor(film.env, trajectory, (pair[0].handle, pair[1].handle)).run()
+        return result, film.save()

@@ -13,7 +13,7 @@ import gymnasium as gym
 import numpy as np
 
 from cograsp_ms.policies.handle_lift_policy import HandleLiftPolicy, LiftSchedule
-from cograsp_ms.recording import StagedVideo
+from cograsp_ms.recording import Filming
 
 
 @dataclass
@@ -41,12 +41,8 @@ def run_handle_lift(video_dir: str | Path | None = None, schedule: LiftSchedule 
         control_mode="pd_joint_pos",
         max_episode_steps=100_000,
     )
-    recording = None
-    if video_dir:
-        recording = StagedVideo(env, video_dir, "handle_lift")
-        env = recording.env
-    video = None
-    try:
+    with Filming(env, video_dir or None, "handle_lift") as film:
+        env = film.env
         env.reset(seed=0)
         task = env.unwrapped
         policy = HandleLiftPolicy(env, schedule)
@@ -63,10 +59,5 @@ def run_handle_lift(video_dir: str | Path | None = None, schedule: LiftSchedule 
         lift = float(task.box.pose.p[0, 2]) - start_z
         success = bool(info["success"][0]) and grasped
         sim_seconds = steps / task.control_freq
-        if recording is not None:
-            video = recording.save()
-    finally:
-        env.close()
-        if recording is not None:
-            recording.discard()
+        video = film.save()
     return LiftResult(success, lift, max_slip, grasped, schedule.hold, sim_seconds, video)

@@ -1,8 +1,9 @@
 """Off-screen videos with ManiSkill's RecordEpisode, staged so nothing half-written is left.
 
-Frames are recorded into a hidden folder inside `video_dir`; `save()` moves the finished
-mp4 to `video_dir/<name>.mp4` and `discard()` removes the staging folder (call it in a
-`finally`), so an interrupted run leaves no partial video behind.
+`Filming` wraps an env for the length of a `with` block: frames go to a hidden folder
+inside `video_dir`, `save()` moves the finished mp4 to `video_dir/<name>.mp4`, and leaving
+the block closes the env and removes the staging folder, so an interrupted run leaves no
+partial video behind. Without a `video_dir` it only closes the env (nothing is filmed).
 """
 
 from __future__ import annotations
@@ -12,20 +13,31 @@ import tempfile
 from pathlib import Path
 
 
-class StagedVideo:
-    def __init__(self, env, video_dir: str | Path, name: str):
+class Filming:
+    def __init__(self, env, video_dir: str | Path | None, name: str):
+        self.env, self.name, self.staging = env, name, None
+        if video_dir is None:
+            return
         from mani_skill.utils.wrappers.record import RecordEpisode
 
-        self.name, self.target = name, Path(video_dir) / f"{name}.mp4"
+        self.target = Path(video_dir) / f"{name}.mp4"
         self.target.parent.mkdir(parents=True, exist_ok=True)
         self.staging = Path(tempfile.mkdtemp(prefix=".recording-", dir=self.target.parent))
         fps = env.unwrapped.control_freq
         self.env = RecordEpisode(env, str(self.staging), save_trajectory=False, save_video=True, video_fps=fps, save_on_reset=False)
 
-    def save(self) -> str:
+    def save(self) -> str | None:
+        """Path of the finished video (None when not filming)."""
+        if self.staging is None:
+            return None
         self.env.flush_video(name=self.name)
         shutil.move(str(self.staging / f"{self.name}.mp4"), self.target)
         return str(self.target)
 
-    def discard(self) -> None:
-        shutil.rmtree(self.staging, ignore_errors=True)
+    def __enter__(self) -> Filming:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.env.close()
+        if self.staging is not None:
+            shutil.rmtree(self.staging, ignore_errors=True)
