@@ -120,11 +120,15 @@ class TransportExecutor:
             self.arm_q = [self._ik(k, p0 + (p1 - p0) * a) for k, (p0, p1) in enumerate(zip(targets_from, targets_to))]
             self._step(check)
 
+    def _resampled(self, t, poses) -> np.ndarray:
+        """(x, y, yaw) poses of the trajectory, linearly interpolated at times t."""
+        return np.stack([np.interp(t, self.trajectory.t, poses[:, d]) for d in range(3)], axis=1)
+
     def _arm_tracks(self, t, tracks) -> list[np.ndarray | None]:
         """Per carry step, arm joints keeping each TCP fixed in the planned object frame as
         the base swings about its handle; None for a base whose pose relative to the
         object never changes (its arm just holds)."""
-        obj = np.stack([np.interp(t, self.trajectory.t, self.trajectory.object[:, d]) for d in range(3)], axis=1)
+        obj = self._resampled(t, self.trajectory.object)
         out = []
         for k, track in enumerate(tracks):
             if np.ptp(relative_pose(obj, track), axis=0).max() < 1e-4:
@@ -157,7 +161,7 @@ class TransportExecutor:
         self.anchor = [(a.tcp_pose.inv() * handle_poses[k]).p[0].cpu().numpy() for k, a in enumerate(self.agents)]
         # carry: bases follow the timed trajectory at the control rate, arms hold
         t = np.arange(0.0, self.trajectory.duration + self.dt, self.dt)
-        tracks = [np.stack([np.interp(t, self.trajectory.t, self.trajectory.robots[:, k, d]) for d in range(3)], axis=1) for k in range(2)]
+        tracks = [self._resampled(t, self.trajectory.robots[:, k]) for k in range(2)]
         for k, track in enumerate(tracks):
             # the base's yaw joint is continuous: follow the plan on the branch the base is on
             track[:, 2] += 2 * np.pi * np.round((self.base_target[k][2] - track[0, 2]) / (2 * np.pi))
