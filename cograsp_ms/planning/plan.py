@@ -58,7 +58,10 @@ class Plan:
 
     def poses(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Object frames (N, 3) and base poses (N, 2, 3) at path parameters s."""
-        q = self.path(s)
+        return self.placed(self.path(s))
+
+    def placed(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Object frames (N, 3) and base poses (N, 2, 3) of configurations q (N, 5)."""
         obj = q[:, :3]
         bases = [compose(obj, swung(self.offsets[k], self.grasp_local[k], q[:, 3 + k])) for k in range(2)]
         return obj, np.stack(bases, axis=1)

@@ -171,6 +171,10 @@ class TransportPlanner:
             return self.space.object_free[None]
         return self.modes(i) if flexible else self.mask(i)[None]
 
+    def _start_layer(self, stack: np.ndarray) -> int:
+        """The unswung layer of a mask stack: every search starts there."""
+        return self.unswung if len(stack) > 1 else 0
+
     def coarse(self, i: int | None, flexible: bool = False) -> np.ndarray:
         """Candidate i's mode stack (the object's for None) pooled with "any"."""
         key = (i, flexible and i is not None)
@@ -200,37 +204,42 @@ class TransportPlanner:
         lat, goal = self.lattice, self.scenario.goal
         k = 2 if coarse else 1
         start = [min(c // k, n - 1) for c, n in zip(cell, free.shape)]
-        start += [self.unswung if len(stack_a) > 1 else 0, self.unswung if len(stack_b) > 1 else 0]
+        start += [self._start_layer(stack_a), self._start_layer(stack_b)]
         shift, radius = (lat.step / 2, self.config.goal_radius + lat.step * math.sqrt(2) / 2) if coarse else (0.0, self.config.goal_radius)
         return astar(free, stack_a, stack_b, allowed, self.swing_costs, self.swing_costs, np.array(start), goal[0], goal[1], radius,
                      lat.x0 + shift, lat.y0 + shift, k * lat.step, k * lat.yaw_step, self.config.yaw_radius)  # fmt: skip
 
     def single_feasible(self, i: int) -> bool:
         """Can candidate i's base, attached alone to the object (swinging if it must), carry
-        it to the goal? A pair needs this of both its candidates."""
+        it to the goal? A pair needs this of both its candidates. Nothing attached to the
+        object gets through where the object alone cannot."""
         if i not in self._single:
-            formations = (False, True) if self.flexible else (False,)
-            feasible = self._object_reaches_goal and any(self._single_search(i, flexible) for flexible in formations)
-            if not feasible and self._worth_a_finer_lattice(i) and self.fine.single_feasible(i):
-                self._fine_only.add(i)
-                feasible = True
-            self._single[i] = feasible
+            self._single[i] = self._object_reaches_goal and (self._alone_reaches_goal(i) or self._feasible_on_fine_lattice(i))
         return self._single[i]
 
-    def _single_search(self, i: int, flexible: bool) -> bool:
-        free, stack = self.space.object_free, self._stack(i, flexible)
-        cell = self._start_cell([free, stack[self.unswung if flexible else 0]])
-        allowed = np.ones((len(stack), 1), dtype=np.uint8)
-        return cell is not None and len(self._search(free, stack, free[None], allowed, cell)) > 0
+    def _alone_reaches_goal(self, i: int) -> bool:
+        """Single-robot search on this lattice, rigid first, then swinging."""
+        free = self.space.object_free
+        for flexible in (False, True) if self.flexible else (False,):
+            stack = self._stack(i, flexible)
+            cell = self._start_cell([free, stack[self._start_layer(stack)]])
+            allowed = np.ones((len(stack), 1), dtype=np.uint8)
+            if cell is not None and len(self._search(free, stack, free[None], allowed, cell)) > 0:
+                return True
+        return False
 
-    def _worth_a_finer_lattice(self, i: int) -> bool:
-        """A candidate that fails alone goes to the fallback lattice only where that can
-        help: the object alone gets through, and the base starts closer to a wall or table
-        than one lattice step (a gap this lattice cannot resolve)."""
-        if self.config.fallback_refine <= 1 or not self._object_reaches_goal:
-            return False  # nothing attached to the object gets through where the object cannot
+    def _feasible_on_fine_lattice(self, i: int) -> bool:
+        """A candidate that fails alone is handed to the fallback lattice (with all its
+        pairs) where that can help: its base starts closer to a wall or table than one
+        lattice step, a gap this lattice cannot resolve, and it gets through there."""
+        if self.config.fallback_refine <= 1:
+            return False
         footprint = robot_model.footprint_polygon(self.candidates[i].base_pose)
-        return footprint.distance(self._base_obstacles) < self.lattice.step
+        tight = footprint.distance(self._base_obstacles) < self.lattice.step
+        if not (tight and self.fine.single_feasible(i)):
+            return False
+        self._fine_only.add(i)
+        return True
 
     @cached_property
     def _object_reaches_goal(self) -> bool:
@@ -280,8 +289,7 @@ class TransportPlanner:
         allowed = _RIGID
         if flexible:
             allowed = compatible_modes([self.offsets[i], self.offsets[j]], [self.grasp_local[i], self.grasp_local[j]], self.betas)
-        first = self.unswung if flexible else 0
-        cell = self._start_cell([free, stack_a[first], stack_b[first]])
+        cell = self._start_cell([free, stack_a[self._start_layer(stack_a)], stack_b[self._start_layer(stack_b)]])
         if cell is None:
             return None, "no_path"
         coarse = self._search(self.coarse(None)[0], self.coarse(i, flexible), self.coarse(j, flexible), allowed, cell, coarse=True)
@@ -365,9 +373,8 @@ class TransportPlanner:
     def dense_check(self, plan: Plan) -> tuple[str | None, np.ndarray | None]:
         """(None, None) if every dense sample is collision-free and within reach, else the
         reason and the configuration (object x, y, yaw, swings) of the first failing sample."""
-        s = plan.sample()
-        configs = plan.path(s)
-        obj, bases = plan.poses(s)
+        configs = plan.path(plan.sample())
+        obj, bases = plan.placed(configs)
         reach = np.linalg.norm(bases[:, :, :2] - transform_points(obj, plan.grasp_local), axis=2)
         bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
         if bad.any():
