@@ -10,13 +10,16 @@ import sys
 from cograsp_ms.specs import SpecError
 
 
-def _add_scenario_flags(parser: argparse.ArgumentParser) -> None:
+def _add_scenario_flags(parser: argparse.ArgumentParser, pair: bool = False) -> None:
+    """Scenario flags; with `pair`, also the ordered candidate pair (I J) to plan or run."""
     parser.add_argument("--scene", required=True, help="shipped scene name or path to a scene .json")
     parser.add_argument("--object", required=True, help="shipped object name or path to an object .json")
     parser.add_argument("--table", type=int, default=0, help="index of the table the object starts on")
     yaw = parser.add_mutually_exclusive_group()
     yaw.add_argument("--yaw", type=int, default=0, help="index into the scene's orientation grid over [-pi, pi)")
     yaw.add_argument("--yaw-rad", type=float, default=None, help="object yaw in radians instead")
+    if pair:
+        parser.add_argument("--pair", nargs=2, type=int, required=True, metavar=("I", "J"))
 
 
 def _scenario(args):
@@ -164,15 +167,13 @@ def build_parser() -> argparse.ArgumentParser:
     label.set_defaults(handler=_label)
 
     plan = sub.add_parser("plan", help="transport trajectory for one ordered pair of candidates")
-    _add_scenario_flags(plan)
-    plan.add_argument("--pair", nargs=2, type=int, required=True, metavar=("I", "J"))
+    _add_scenario_flags(plan, pair=True)
     plan.add_argument("--plot", help="PNG with the swept footprints")
     plan.add_argument("--trajectory-out", help="JSON trajectory sampled at 50 Hz")
     plan.set_defaults(handler=_plan)
 
     execute = sub.add_parser("execute", help="full-physics run of one planned pair")
-    _add_scenario_flags(execute)
-    execute.add_argument("--pair", nargs=2, type=int, required=True, metavar=("I", "J"))
+    _add_scenario_flags(execute, pair=True)
     execute.add_argument("--video", help="folder for the mp4 (overview camera)")
     execute.set_defaults(handler=_execute)
 
