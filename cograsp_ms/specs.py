@@ -49,6 +49,10 @@ class ObjectSpec:
     def shape(self) -> Polygon:
         return Polygon(self.polygon)
 
+    def handle_centre_z(self, k: int) -> float:
+        """Height of handle k's centre above the object's underside (handles stand on the panel)."""
+        return self.thickness + self.handles[k].height / 2
+
 
 @dataclass(frozen=True)
 class Room:
