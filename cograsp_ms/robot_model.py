@@ -23,6 +23,14 @@ CARRY_HEIGHT = 0.45
 """Height of the TCP above the floor while carrying (paper, Sec. II)."""
 REACH_MIN, REACH_MAX = 0.35, 0.70
 """Reach annulus: horizontal distance from base centre to grasp point (paper constraints)."""
+GRASP_RADIUS = 0.55
+"""Distance from base centre to the grasped handle at every grasp candidate (paper, Appendix A)."""
+BASE_MAX_SPEED = 1.3
+"""Dingo-O limit per planar axis (m/s; DC control_omni.yaml)."""
+BASE_MAX_YAW_RATE = 4.0
+"""Dingo-O yaw-rate limit (rad/s; DC control_omni.yaml)."""
+GRIPPER_OPEN_TRAVEL = 0.0525
+"""Pad travel per side when the gripper is open: a 105 mm opening."""
 
 # Seeds for the IK solver: elbow-up postures across the annulus (from ROBOT_FACTS section 4),
 # then folded and elbow-down ones. The first is the preferred posture.
