@@ -16,6 +16,7 @@ from functools import lru_cache
 
 import numpy as np
 import shapely
+import shapely.prepared
 from shapely.geometry import LineString, Point
 
 from cograsp_ms import robot_model
