@@ -12,9 +12,9 @@ from mani_skill.agents.multi_agent import MultiAgent
 from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
-from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.pose import Pose
 
+from cograsp_ms.registration import register_task
 from cograsp_ms.robots import DingoGen3Lite
 from cograsp_ms.scenario import Scenario
 from cograsp_ms.sim_settings import grasp_sim_config
@@ -22,7 +22,7 @@ from cograsp_ms.sim_settings import grasp_sim_config
 from .scenario_builder import ScenarioSceneBuilder
 
 
-@register_env("CoGraspTransport-v1", max_episode_steps=2000)
+@register_task("CoGraspTransport-v1")
 class CoGraspTransportEnv(BaseEnv):
     """
     **Task Description:**

@@ -10,9 +10,9 @@ from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
 from mani_skill.utils.building.ground import build_ground
-from mani_skill.utils.registration import register_env
 from mani_skill.utils.structs.pose import Pose
 
+from cograsp_ms.registration import register_task
 from cograsp_ms.robots import DingoGen3Lite
 from cograsp_ms.sim_settings import HANDLE_MATERIAL, grasp_sim_config
 
@@ -20,7 +20,7 @@ UPRIGHT_CYLINDER = [np.sqrt(0.5), 0, np.sqrt(0.5), 0]
 """ManiSkill cylinders lie along x; this turns one upright."""
 
 
-@register_env("HandleLift-v1", max_episode_steps=400)
+@register_task("HandleLift-v1")
 class HandleLiftEnv(BaseEnv):
     """
     **Task Description:**
