@@ -9,7 +9,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from shapely.plotting import plot_polygon  # noqa: E402
 
-from cograsp_ms import robot_model  # noqa: E402
+from cograsp_ms import robot_model, success  # noqa: E402
 from cograsp_ms.scenario import Scenario  # noqa: E402
 
 
@@ -32,7 +32,7 @@ def draw_scenario(ax, scenario: Scenario, robot_poses=None) -> None:
     handles = scenario.handle_points()
     ax.scatter(handles[:, 0], handles[:, 1], s=8, c="white", edgecolors="black", linewidths=0.5, zorder=3)
     gx, gy = scenario.goal
-    ax.add_patch(plt.Circle((gx, gy), 0.25, color="#2a2", alpha=0.5))
+    ax.add_patch(plt.Circle((gx, gy), success.GOAL_TOLERANCE, color="#2a2", alpha=0.5))
     ax.text(gx, gy, "goal", ha="center", va="center", fontsize=7)
     for pose in scene.parking if robot_poses is None else robot_poses:
         _fill(ax, robot_model.footprint_polygon(pose), facecolor="#e6b800", edgecolor="#333", alpha=0.7)

@@ -60,7 +60,8 @@ class HandleLiftPolicy:
         c, s = np.cos(yaw), np.sin(yaw)
         body = np.array([c * err[0] + s * err[1], -s * err[0] + c * err[1], err[2]])
         cmd = np.clip(2.0 * body, [-0.5, -0.5, -1.0], [0.5, 0.5, 1.0])
-        return cmd / np.array([1.3, 1.3, 4.0]), float(np.linalg.norm(err[:2]))
+        limits = [robot_model.BASE_MAX_SPEED, robot_model.BASE_MAX_SPEED, robot_model.BASE_MAX_YAW_RATE]
+        return cmd / np.array(limits), float(np.linalg.norm(err[:2]))
 
     def _next_phase(self, name: str):
         self.phase, self.phase_t = name, 0.0

@@ -14,6 +14,7 @@ from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
 from mani_skill.utils.structs.pose import Pose
 
+from cograsp_ms import robot_model, success
 from cograsp_ms.registration import register_task
 from cograsp_ms.robots import DingoGen3Lite
 from cograsp_ms.scenario import Scenario
@@ -46,16 +47,15 @@ class CoGraspTransportEnv(BaseEnv):
     SUPPORTED_ROBOTS = [("dingo_gen3lite", "dingo_gen3lite")]
     agent: MultiAgent[Tuple[DingoGen3Lite, DingoGen3Lite]]
 
-    goal_tolerance = 0.25
-    """Planar distance of the object centre to the goal counted as arrived (m)."""
-    upright_cos = np.cos(np.deg2rad(15))
+    goal_tolerance = success.GOAL_TOLERANCE
+    upright_cos = np.cos(np.deg2rad(success.UPRIGHT_DEG))
     map_size = 224
     """Side of the top-down map image in pixels (the CE model's input)."""
 
     def __init__(self, *args, robot_uids=("dingo_gen3lite", "dingo_gen3lite"), scene="lab", object="lab_bar",
                  table=0, yaw=0, yaw_rad=None, robot_poses=None, **kwargs):  # fmt: skip
         self.scenario = Scenario.load(scene, object, table, yaw_index=yaw, yaw_rad=yaw_rad)
-        self.robot_poses = robot_poses
+        self.robot_poses = None if robot_poses is None else checked_robot_poses(self.scenario, robot_poses)
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
     # ------------------------------------------------------------------ configuration
@@ -81,9 +81,7 @@ class CoGraspTransportEnv(BaseEnv):
 
     def _load_scene(self, options: dict):
         if "scenario" in options:
-            # same keys as the env kwargs: scene, object, table, yaw / yaw_rad
-            spec = dict(options["scenario"])
-            self.scenario = Scenario.load(spec["scene"], spec["object"], spec.get("table", 0), spec.get("yaw", 0), spec.get("yaw_rad"))
+            self.scenario = changed_scenario(self.scenario, options["scenario"])
         self.scene_builder = ScenarioSceneBuilder(self, self.scenario)
         self.scene_builder.build()
         self.object = self.scene_builder.object
@@ -92,7 +90,7 @@ class CoGraspTransportEnv(BaseEnv):
         self._hidden_objects.append(self.scene_builder.goal_marker)
         obj = self.scenario.obj
         self._handle_local = torch.tensor(
-            [[h.position[0], h.position[1], obj.thickness + h.height / 2] for h in obj.handles], dtype=torch.float32, device=self.device
+            [[*h.position, obj.handle_centre_z(k)] for k, h in enumerate(obj.handles)], dtype=torch.float32, device=self.device
         )
         self._goal = torch.tensor(self.scenario.goal, dtype=torch.float32, device=self.device)
 
@@ -122,8 +120,15 @@ class CoGraspTransportEnv(BaseEnv):
         return params
 
     # ------------------------------------------------------------------ episodes
+    def reset(self, seed=None, options=None):
+        """A new `scenario` in the options rebuilds the scene (it implies reconfigure=True)."""
+        if options and "scenario" in options and not options.get("reconfigure", False):
+            options = {**options, "reconfigure": True}
+        return super().reset(seed=seed, options=options)
+
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
-        poses = options.get("robot_poses", self.robot_poses)
+        poses = options.get("robot_poses")
+        poses = checked_robot_poses(self.scenario, poses) if poses is not None else self.robot_poses
         poses = self.scenario.scene.parking if poses is None else poses
         with torch.device(self.device):
             b = len(env_idx)
@@ -198,3 +203,39 @@ class CoGraspTransportEnv(BaseEnv):
 
     def compute_normalized_dense_reward(self, obs: Any, action: torch.Tensor, info: dict):
         return self.compute_dense_reward(obs, action, info) / 15.0
+
+
+SCENARIO_KEYS = ("scene", "object", "table", "yaw", "yaw_rad")
+
+
+def changed_scenario(current: Scenario, change) -> Scenario:
+    """The scenario of a `reset(options=dict(scenario=...))`: the keys of the env kwargs
+    (scene, object, table, yaw / yaw_rad); those left out keep their current values."""
+    if not isinstance(change, dict):
+        raise ValueError(f"scenario: expected a dict with keys {', '.join(SCENARIO_KEYS)}, got {type(change).__name__}")
+    unknown = sorted(set(change) - set(SCENARIO_KEYS))
+    if unknown:
+        raise ValueError(f"scenario: unknown key(s) {', '.join(map(repr, unknown))} (expected {', '.join(SCENARIO_KEYS)})")
+    yaw_rad = change.get("yaw_rad", None if "yaw" in change else current.yaw)
+    return Scenario.load(change.get("scene", current.scene.source), change.get("object", current.obj.source),
+                         change.get("table", current.table), yaw_index=change.get("yaw"), yaw_rad=yaw_rad)  # fmt: skip
+
+
+def checked_robot_poses(scenario: Scenario, poses) -> np.ndarray:
+    """Two finite base poses [x, y, yaw] whose footprints lie in the map, clear of walls,
+    tables, the object and each other; a ValueError naming `robot_poses` otherwise (a pose
+    inside a wall would have physics throw the base out of the map)."""
+    try:
+        array = np.asarray(poses.cpu() if isinstance(poses, torch.Tensor) else poses, dtype=float)
+    except (TypeError, ValueError):
+        array = None
+    if array is None or array.shape != (2, 3):
+        raise ValueError(f"robot_poses: expected two [x, y, yaw] poses (shape (2, 3)), got {poses!r}")
+    if not np.all(np.isfinite(array)):
+        raise ValueError(f"robot_poses: poses must be finite, got {array.tolist()}")
+    for i, pose in enumerate(array):
+        if not scenario.base_is_free(pose):
+            raise ValueError(f"robot_poses[{i}]: the base at {np.round(pose, 3).tolist()} leaves the map or overlaps a wall, a table or the object")
+    if robot_model.footprint_polygon(array[0]).intersects(robot_model.footprint_polygon(array[1])):
+        raise ValueError(f"robot_poses: the two bases overlap ({np.round(array, 3).tolist()})")
+    return array

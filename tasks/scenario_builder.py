@@ -78,8 +78,8 @@ class ScenarioSceneBuilder(SceneBuilder):
         material = sapien.physx.PhysxMaterial(**HANDLE_MATERIAL)
         builder = self.scene.create_actor_builder()
         add_prism(builder, obj.shape, 0.0, obj.thickness, PANEL_COLOR, material=material, density=density)
-        for h in obj.handles:
-            pose = sapien.Pose([h.position[0], h.position[1], obj.thickness + h.height / 2], UPRIGHT_CYLINDER)
+        for k, h in enumerate(obj.handles):
+            pose = sapien.Pose([h.position[0], h.position[1], obj.handle_centre_z(k)], UPRIGHT_CYLINDER)
             builder.add_cylinder_collision(pose, h.radius, h.height / 2, material=material, density=density)
             builder.add_cylinder_visual(pose, h.radius, h.height / 2, material=_render_material(HANDLE_COLOR))
         x, y, yaw = self.scenario.start_pose

@@ -1,3 +1,5 @@
+from contextlib import contextmanager
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -44,3 +46,12 @@ def assert_held_only_by_friction(env, actor):
             if isinstance(comp, sapien.physx.PhysxJointComponent):
                 linked = {comp.child.entity, comp.parent.entity if comp.parent is not None else None}
                 assert entity not in linked
+
+
+@contextmanager
+def closing(env):
+    """An env closed however the test ends (environments must not leak between tests)."""
+    try:
+        yield env
+    finally:
+        env.close()

@@ -93,15 +93,6 @@ def test_state_observation_and_evaluation():
     env.close()
 
 
-def test_robot_poses_option_places_the_bases():
-    env = make(scene="lab", object="lab_bar")
-    poses = [[1.0, 1.0, 0.5], [2.5, 3.0, -1.0]]
-    env.reset(seed=0, options=dict(robot_poses=poses))
-    for agent, pose in zip(env.unwrapped.agent.agents, poses):
-        np.testing.assert_allclose(agent.base_pose_2d[0].numpy(), pose, atol=1e-5)
-    env.close()
-
-
 def test_record_episode_writes_mp4_offscreen(tmp_path):
     from mani_skill.utils.wrappers.record import RecordEpisode
 

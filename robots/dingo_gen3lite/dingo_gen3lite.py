@@ -143,10 +143,11 @@ class DingoGen3Lite(BaseAgent):
         # Base
         # -------------------------------------------------------------------------- #
         # Dingo-O limits (DC control_omni.yaml): |vx|, |vy| <= 1.3 m/s, |wz| <= 4 rad/s.
+        base_limit = [robot_model.BASE_MAX_SPEED, robot_model.BASE_MAX_SPEED, robot_model.BASE_MAX_YAW_RATE]
         base_pd_vel = PDBaseVelControllerConfig(
             self.base_joint_names,
-            lower=[-1.3, -1.3, -4.0],
-            upper=[1.3, 1.3, 4.0],
+            lower=[-v for v in base_limit],
+            upper=base_limit,
             damping=1000,
             force_limit=500,
         )
@@ -162,8 +163,8 @@ class DingoGen3Lite(BaseAgent):
             damping=3e3,
             force_limit=2e3,
             normalize_action=False,
-            vel_lower=[-1.3, -1.3, -4.0],
-            vel_upper=[1.3, 1.3, 4.0],
+            vel_lower=[-v for v in base_limit],
+            vel_upper=base_limit,
         )
 
         controller_configs = dict(

@@ -1,0 +1,90 @@
+"""The task's Python API checks what it is given, and the simulated robot is the planner's."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+from cograsp_ms import robot_model
+from cograsp_ms.specs import SpecError
+from conftest import closing
+
+
+def make(**kw):
+    kw.setdefault("sim_backend", "cpu")
+    kw.setdefault("render_backend", "none")
+    return closing(gym.make("CoGraspTransport-v1", scene="lab", object="lab_bar", **kw))
+
+
+BAD_POSES = {
+    "inside a wall": [[0.05, 2.0, 0.0], [6.5, 2.0, 0.0]],
+    "outside the map": [[-1.0, 2.0, 0.0], [6.5, 2.0, 0.0]],
+    "NaN": [[float("nan"), 1.0, 0.0], [6.5, 2.0, 0.0]],
+    "one pose": [1.0, 1.0, 0.0],
+    "wrong shape tensor": torch.zeros(3, 2),
+    "not numbers": [["a", "b", "c"], [1, 2, 3]],
+    "bases overlap": [[1.0, 1.0, 0.0], [1.2, 1.0, 0.0]],
+}
+
+
+@pytest.mark.parametrize("case", BAD_POSES)
+def test_bad_robot_poses_are_rejected_as_kwarg_and_reset_option(case):
+    with pytest.raises(ValueError, match=r"^robot_poses"):
+        gym.make("CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", render_backend="none", robot_poses=BAD_POSES[case])
+    with make() as env:
+        with pytest.raises(ValueError, match=r"^robot_poses"):
+            env.reset(seed=0, options=dict(robot_poses=BAD_POSES[case]))
+
+
+def test_good_robot_poses_place_both_bases():
+    poses = [[1.0, 1.0, 0.5], [3.0, 1.0, -1.0]]
+    with make(robot_poses=torch.tensor(poses)) as env:
+        env.reset(seed=0)
+        for agent, pose in zip(env.unwrapped.agent.agents, poses):
+            np.testing.assert_allclose(agent.base_pose_2d[0].numpy(), pose, atol=1e-5)
+
+
+def test_partial_scenario_reset_keeps_the_other_fields():
+    with make() as env:
+        env.reset(seed=0, options=dict(scenario=dict(scene="train_a", object="long_bar", table=2, yaw=5)))
+        before = env.unwrapped.scenario
+        env.reset(seed=0, options=dict(scenario=dict(object="rect_panel")))  # reconfigure implied
+        after = env.unwrapped.scenario
+        assert after.obj.name == "rect_panel" and env.unwrapped.object.name == "object"
+        assert (after.scene.name, after.table, after.yaw) == (before.scene.name, before.table, before.yaw)
+        with pytest.raises(ValueError, match="scenario: unknown key"):
+            env.reset(seed=0, options=dict(scenario=dict(objet="rect_panel")))
+
+
+def test_bad_spec_reaches_the_user_as_spec_error(tmp_path):
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"polygon": [[0, 0], [1, 0]]}')
+    with pytest.raises(SpecError, match="bad.json: polygon"):
+        gym.make("CoGraspTransport-v1", object=str(bad), sim_backend="cpu", render_backend="none")
+    with make() as env, pytest.raises(SpecError, match="bad.json: polygon"):
+        env.reset(seed=0, options=dict(scenario=dict(object=str(bad))))
+
+
+def test_simulated_chassis_is_the_planners_footprint():
+    """The base link's collision box in SAPIEN (built from the URDF) and, rendered from
+    above by the map camera, its pixels agree with the planner's footprint polygon."""
+    import shapely
+
+    pose = (2.0, 1.2, 0.6)
+    with closing(gym.make("CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", obs_mode="rgb+segmentation",
+                          robot_poses=[pose, (6.0, 2.6, 0.0)])) as env:  # fmt: skip
+        obs, _ = env.reset(seed=0)
+        task = env.unwrapped
+        base = task.agent.agents[0].base_link
+        boxes = [s for s in base._objs[0].collision_shapes if hasattr(s, "half_size")]
+        assert len(boxes) == 1
+        np.testing.assert_allclose(2 * np.asarray(boxes[0].half_size)[:2], robot_model.FOOTPRINT, atol=1e-6)
+        top = boxes[0].local_pose.p[2] + boxes[0].half_size[2] + robot_model.base_link_height()
+        assert top == pytest.approx(robot_model.CHASSIS_TOP, abs=1e-6)
+        seg = obs["sensor_data"]["map_camera"]["segmentation"][0, ..., 0].cpu().numpy()
+        seen = np.isin(seg, [link.per_scene_id[0].item() for link in task.agent.agents[0].robot.links])
+        xs, ys = task.scenario.pixel_centres(task.map_size)
+        model = shapely.contains_xy(robot_model.footprint_polygon(pose), xs, ys)
+    # the tucked arm stays over the chassis: robot 0 seen from above is its footprint
+    assert model.sum() > 100
+    assert (seen & model).sum() / (seen | model).sum() >= 0.95
