@@ -17,6 +17,8 @@ import numpy as np
 from cograsp_ms import specs
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
+from cograsp_ms.planning.planner import FAST
+from cograsp_ms.provenance import provenance
 from cograsp_ms.scenario import Scenario
 
 
@@ -51,6 +53,7 @@ def main():
         "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
         "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
         "per_scenario": rows,
+        "provenance": provenance(planner_config=FAST, seed=args.seed),
     }))
 
 

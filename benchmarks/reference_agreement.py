@@ -12,12 +12,15 @@ Run: .venv/bin/python benchmarks/reference_agreement.py [--pairs 300] [--seed 0]
 import argparse
 import json
 import time
+from dataclasses import asdict
 
 import numpy as np
 
 from cograsp_ms import robot_model, specs
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.planning.planner import FAST, REFERENCE, TransportPlanner
+from cograsp_ms.provenance import provenance
+from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
 SCENARIOS = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar"),
@@ -38,7 +41,7 @@ def main():
         scenario = Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
         cands = grasp_candidates(scenario)
         fast = TransportPlanner(scenario, cands, FAST)
-        eligible = [(i, j) for i in range(len(cands)) for j in range(i + 1, len(cands)) if fast.screen(i, j) in (None, "single_robot_blocked")]
+        eligible = [(i, j) for i in range(len(cands)) for j in range(i + 1, len(cands)) if fast.screen(i, j) in (None, Reason.SINGLE_ROBOT_BLOCKED)]
         feet = [robot_model.footprint_polygon(c.base_pose) for c in cands]
         assert all(not feet[i].intersects(feet[j]) for i, j in eligible)
         pools.append((scenario, cands, fast, [eligible[k] for k in rng.permutation(len(eligible))]))
@@ -69,6 +72,7 @@ def main():
         "fast_only": fast_only,
         "reference_only": ref_only,
         "seconds": round(time.perf_counter() - start, 1),
+        "provenance": provenance(fast_config=asdict(FAST), reference_config=asdict(REFERENCE), seed=args.seed),
     }))
 
 

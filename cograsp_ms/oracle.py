@@ -8,12 +8,13 @@ with the robots' roles swapped. The diagonal and same-handle pairs are 0.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from cograsp_ms.candidates import Candidate, require_candidates
+from cograsp_ms.candidates import Candidate, grasp_candidates
 from cograsp_ms.planning.planner import FAST, Plan, PlannerConfig, TransportPlanner
+from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
 
@@ -21,24 +22,26 @@ from cograsp_ms.scenario import Scenario
 class Labels:
     candidates: list[Candidate]
     S: np.ndarray  # (m, m) uint8
-    reasons: dict[str, int]
+    reasons: dict[Reason, int]  # how many unordered pairs ended with each reason
     seconds: float
+    provenance: dict = field(default_factory=dict)
 
     def to_json(self) -> dict:
-        return {"candidates": [c.as_list() for c in self.candidates], "S": self.S.astype(int).tolist()}
+        return {"candidates": [c.as_list() for c in self.candidates], "S": self.S.astype(int).tolist(),
+                "reasons": {str(r): n for r, n in self.reasons.items()}, "provenance": self.provenance}  # fmt: skip
 
 
 class FeasibilityOracle:
     def __init__(self, scenario: Scenario, config: PlannerConfig = FAST, candidates: list[Candidate] | None = None):
         self.scenario = scenario
-        self.candidates = require_candidates(scenario) if candidates is None else candidates
+        self.candidates = grasp_candidates(scenario) if candidates is None else candidates
         self.planner = TransportPlanner(scenario, self.candidates, config)
 
     def label_all(self, progress=None) -> Labels:
         start = time.perf_counter()
         m = len(self.candidates)
         S = np.zeros((m, m), dtype=np.uint8)
-        reasons: dict[str, int] = {}
+        reasons: dict[Reason, int] = {}
         for i in range(m):
             for j in range(i + 1, m):
                 plan, reason = self.planner.plan(i, j)
@@ -46,9 +49,9 @@ class FeasibilityOracle:
                 reasons[reason] = reasons.get(reason, 0) + 1
             if progress is not None:
                 progress(i)
-        return Labels(self.candidates, S, reasons, time.perf_counter() - start)
+        return Labels(self.candidates, S, reasons, time.perf_counter() - start, self.planner.provenance)
 
-    def plan(self, i: int, j: int) -> tuple[Plan | None, str]:
+    def plan(self, i: int, j: int) -> tuple[Plan | None, Reason]:
         """The plan of the ordered pair: robot 0 takes candidate i, robot 1 candidate j."""
         if i > j:
             plan, reason = self.planner.plan(j, i)

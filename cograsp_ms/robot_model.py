@@ -25,10 +25,6 @@ REACH_MIN, REACH_MAX = 0.35, 0.70
 """Reach annulus: horizontal distance from base centre to grasp point (paper constraints)."""
 GRASP_RADIUS = 0.55
 """Distance from base centre to the grasped handle at every grasp candidate (paper, Appendix A)."""
-BASE_MAX_SPEED = 1.3
-"""Dingo-O limit per planar axis (m/s; DC control_omni.yaml)."""
-BASE_MAX_YAW_RATE = 4.0
-"""Dingo-O yaw-rate limit (rad/s; DC control_omni.yaml)."""
 GRIPPER_OPEN_TRAVEL = 0.0525
 """Pad travel per side when the gripper is open: a 105 mm opening."""
 
@@ -52,13 +48,43 @@ def arm_chain() -> SerialChain:
     return SerialChain(ROBOT_URDF, "base_link", "tcp")
 
 
+@lru_cache(maxsize=None)
+def _urdf_joint(name: str) -> ET.Element:
+    for joint in ET.parse(str(ROBOT_URDF)).getroot().iter("joint"):
+        if joint.get("name") == name:
+            return joint
+    raise ValueError(f"{ROBOT_URDF}: joint {name!r} not found")
+
+
 @lru_cache(maxsize=1)
 def base_link_height() -> float:
     """Height of base_link above the floor, from the yaw joint's origin in the URDF."""
-    for joint in ET.parse(str(ROBOT_URDF)).getroot().iter("joint"):
-        if joint.get("name") == BASE_JOINTS[2]:
-            return float(joint.find("origin").get("xyz").split()[2])
-    raise ValueError(f"{ROBOT_URDF}: joint {BASE_JOINTS[2]!r} not found")
+    return float(_urdf_joint(BASE_JOINTS[2]).find("origin").get("xyz").split()[2])
+
+
+BASE_MAX_SPEED = float(_urdf_joint(BASE_JOINTS[0]).find("limit").get("velocity"))
+"""Dingo-O limit per planar axis (1.3 m/s, DC control_omni.yaml), from the URDF's virtual x joint."""
+BASE_MAX_YAW_RATE = float(_urdf_joint(BASE_JOINTS[2]).find("limit").get("velocity"))
+"""Dingo-O yaw-rate limit (4 rad/s), from the URDF's virtual yaw joint."""
+
+
+@lru_cache(maxsize=1)
+def chassis_box() -> tuple[float, float, float]:
+    """(length, width, top above the floor) of base_link's collision box in the URDF: the
+    footprint the planner, the candidates and the simulator all use."""
+    for link in ET.parse(str(ROBOT_URDF)).getroot().iter("link"):
+        if link.get("name") == "base_link":
+            collision = link.find("collision")
+            length, width, height = (float(v) for v in collision.find("geometry/box").get("size").split())
+            z = float(collision.find("origin").get("xyz").split()[2])
+            return length, width, base_link_height() + z + height / 2
+    raise ValueError(f"{ROBOT_URDF}: no collision box on link 'base_link'")
+
+
+FOOTPRINT = chassis_box()[:2]
+"""Dingo-O chassis length x width (0.686 x 0.517 m, CPD), the base's collision box in plan view."""
+CHASSIS_TOP = chassis_box()[2]
+"""Top of the chassis collision box above the floor (m)."""
 
 
 def base_frame(base_xy_yaw) -> np.ndarray:
@@ -145,21 +171,21 @@ def arm_only_urdf(root_link: str = "arm_base_link") -> str:
     return str(out)
 
 
-FOOTPRINT = (0.686, 0.517)
-"""Dingo-O chassis length x width (CPD), the base's collision box in plan view."""
+
+
+FOOTPRINT_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * np.array(FOOTPRINT) / 2
+"""The footprint's corners in the base frame, counter-clockwise, (4, 2)."""
 
 
 def footprint_polygon(base_xy_yaw):
     """The chassis outline in the plane for a base configuration (x, y, yaw)."""
-    from shapely import affinity, box
+    from shapely.geometry import Polygon
 
     x, y, yaw = (float(v) for v in base_xy_yaw)
-    half_l, half_w = FOOTPRINT[0] / 2, FOOTPRINT[1] / 2
-    return affinity.translate(affinity.rotate(box(-half_l, -half_w, half_l, half_w), yaw, origin=(0, 0), use_radians=True), x, y)
+    c, s = np.cos(yaw), np.sin(yaw)
+    return Polygon(FOOTPRINT_CORNERS @ np.array([[c, s], [-s, c]]) + [x, y])
 
 
-CHASSIS_TOP = 0.096 + 0.014855
-"""Top of the chassis box above the floor (URDF collision box)."""
 
 
 def arm_clear_of_chassis(arm_q, clearance: float = 0.01) -> bool:

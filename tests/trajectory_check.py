@@ -1,7 +1,8 @@
 """An independent checker for trajectory files, written against the spec files only.
 
 It shares no code with the planner: it reads the scene and object JSON itself and tests
-the sampled trajectory (interpolated to 5 mm / 0.5 degree) with shapely.
+the sampled trajectory (interpolated to 5 mm / 0.5 degree) with shapely. Only the robot's
+footprint comes from the package: the URDF's collision box, as robot_model reads it.
 """
 
 import json
@@ -12,7 +13,7 @@ import shapely
 from shapely import affinity
 from shapely.geometry import Point, Polygon
 
-FOOTPRINT = (0.686, 0.517)
+from cograsp_ms.robot_model import FOOTPRINT
 
 
 def footprint(x, y, yaw):

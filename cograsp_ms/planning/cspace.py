@@ -126,11 +126,12 @@ class FormationSpace:
         self.object_body = ConvexSet.from_polygons(scenario.carried_pieces())
         self.object_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes)
         self.base_body = ConvexSet.from_polygons([robot_model.footprint_polygon((0.0, 0.0, 0.0))])
+        self.table_obstacles = ConvexSet.from_polygons([t.shape for t in scenario.scene.tables])
         self.base_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes + [t.shape for t in scenario.scene.tables])
         self.base_field = DistanceField.of(shapely.union(walls, scenario.tables), bounds)
         self.object_free = self._object_mask(DistanceField.of(walls, bounds))
         half_l, half_w = robot_model.FOOTPRINT[0] / 2, robot_model.FOOTPRINT[1] / 2
-        self._rect = np.array([[-half_l, -half_w], [half_l, -half_w], [half_l, half_w], [-half_l, half_w]])
+        self._rect = robot_model.FOOTPRINT_CORNERS
         # two circles covering the footprint, two inscribed in it
         self._a_out, self._r_out = half_l / 2, math.hypot(half_l / 2, half_w)
         self._b_in, self._r_in = half_l - half_w, half_w

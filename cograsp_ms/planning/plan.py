@@ -27,6 +27,7 @@ class Plan:
     offsets: np.ndarray  # (2, 3) unswung bases in the object frame
     grasp_local: np.ndarray  # (2, 2) grasped handles in the object frame
     boxes: list = field(default_factory=list)  # convex regions (lo, hi) of the path's segments
+    provenance: dict = field(default_factory=dict)  # scenario, planner configuration, code (provenance.py)
 
     @property
     def swings(self) -> bool:

@@ -53,7 +53,7 @@ import numpy as np
 import shapely
 
 from cograsp_ms import robot_model
-from cograsp_ms.candidates import GRASP_RADIUS, Candidate
+from cograsp_ms.candidates import Candidate
 from cograsp_ms.planning.bezier import through_waypoints
 from cograsp_ms.planning.collision import collides
 from cograsp_ms.planning.cspace import FormationSpace
@@ -64,6 +64,8 @@ from cograsp_ms.planning.regions import grow_boxes
 from cograsp_ms.planning.search import astar, decode
 from cograsp_ms.planning.statics import can_hold
 from cograsp_ms.planning.swing import compatible_modes, usable_modes
+from cograsp_ms.provenance import provenance
+from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
 __all__ = ["FAST", "REFERENCE", "Plan", "PlannerConfig", "TransportPlanner"]
@@ -125,12 +127,17 @@ class TransportPlanner:
         self.grasp_local = [handles_local[c.handle] for c in candidates]
         self.betas = np.unique(np.deg2rad(np.append(config.swing_deg, 0.0)))
         self.unswung = int(np.flatnonzero(self.betas == 0.0)[0])
-        self.swing_costs = config.swing_weight * GRASP_RADIUS * np.diff(self.betas)
+        self.swing_costs = config.swing_weight * robot_model.GRASP_RADIUS * np.diff(self.betas)
         self._masks: dict[int, np.ndarray] = {}
         self._modes: dict[int, np.ndarray] = {}
         self._coarse: dict = {}
         self._single: dict[int, bool] = {}
         self._fine_only: set[int] = set()
+
+    @cached_property
+    def provenance(self) -> dict:
+        """What made this planner's plans: the scenario, the configuration, the code."""
+        return provenance(self.scenario, self.config)
 
     @cached_property
     def space(self) -> FormationSpace:
@@ -255,23 +262,23 @@ class TransportPlanner:
         """Was candidate i (and so every pair with it) handed to the fallback lattice?"""
         return i in self._fine_only
 
-    def screen(self, i: int, j: int) -> str | None:
+    def screen(self, i: int, j: int) -> Reason | None:
         """Reason the pair is infeasible without a search, or None."""
         ci, cj = self.candidates[i], self.candidates[j]
         if i == j or ci.handle == cj.handle:
-            return "same_handle"
+            return Reason.SAME_HANDLE
         if robot_model.footprint_polygon(ci.base_pose).intersects(robot_model.footprint_polygon(cj.base_pose)):
-            return "bases_overlap"
+            return Reason.BASES_OVERLAP
         if not can_hold(self.scenario.obj, ci.handle, cj.handle):
-            return "grasps_cannot_hold"
+            return Reason.GRASPS_CANNOT_HOLD
         if self.config.prune_singles and not (self.single_feasible(i) and self.single_feasible(j)):
-            return "single_robot_blocked"
+            return Reason.SINGLE_ROBOT_BLOCKED
         return None
 
     # ------------------------------------------------------------------ plan
-    def plan(self, i: int, j: int) -> tuple[Plan | None, str]:
-        """A verified plan for the ordered pair (i, j), or None and the reason. Reason
-        "ok" for a rigid formation, "ok_swing" for one the refinement had to flex."""
+    def plan(self, i: int, j: int) -> tuple[Plan | None, Reason]:
+        """A verified plan for the ordered pair (i, j), or None and the reason: OK for a
+        rigid formation, OK_SWING for one the refinement had to flex."""
         reason = self.screen(i, j)
         if reason is not None:
             return None, reason
@@ -281,21 +288,21 @@ class TransportPlanner:
         if plan is None and self.flexible:
             plan, reason = self._attempt(i, j, flexible=True)
             if plan is not None:
-                reason = "ok_swing"
+                reason = Reason.OK_SWING
         return plan, reason
 
-    def _attempt(self, i: int, j: int, flexible: bool) -> tuple[Plan | None, str]:
+    def _attempt(self, i: int, j: int, flexible: bool) -> tuple[Plan | None, Reason]:
         free, stack_a, stack_b = self.space.object_free, self._stack(i, flexible), self._stack(j, flexible)
         allowed = _RIGID
         if flexible:
             allowed = compatible_modes([self.offsets[i], self.offsets[j]], [self.grasp_local[i], self.grasp_local[j]], self.betas)
         cell = self._start_cell([free, stack_a[self._start_layer(stack_a)], stack_b[self._start_layer(stack_b)]])
         if cell is None:
-            return None, "no_path"
+            return None, Reason.NO_PATH
         coarse = self._search(self.coarse(None)[0], self.coarse(i, flexible), self.coarse(j, flexible), allowed, cell, coarse=True)
         if len(coarse) == 0:
-            return None, "no_path"
-        reason, blocked = "no_path", False
+            return None, Reason.NO_PATH
+        reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):
             states = self._search(free, stack_a, stack_b, allowed, cell)
             if len(states) == 0:
@@ -315,7 +322,7 @@ class TransportPlanner:
         t, iy, ix = lat.nearest(*config[:3])
         mask[[(t + d) % lat.n_yaw for d in (-1, 0, 1)], max(iy - 1, 0) : iy + 2, max(ix - 1, 0) : ix + 2] = 0
 
-    def _trajectory(self, pair, masks, states) -> tuple[Plan | None, str, np.ndarray | None]:
+    def _trajectory(self, pair, masks, states) -> tuple[Plan | None, Reason, np.ndarray | None]:
         """Bezier synthesis of a lattice path: convex boxes grown along each run of constant
         swing modes, a swing-in-place segment between runs, then the dense check."""
         lat, (free, stack_a, stack_b) = self.lattice, masks
@@ -356,21 +363,21 @@ class TransportPlanner:
         offsets = np.array([self.offsets[k] for k in pair])
         grasp_local = np.array([self.grasp_local[k] for k in pair])
         for smoothing in self.config.smoothing:
-            plan = Plan(pair, through_waypoints(waypoints, lo, hi, smoothing), offsets, grasp_local, list(zip(lo, hi)))
+            plan = Plan(pair, through_waypoints(waypoints, lo, hi, smoothing), offsets, grasp_local, list(zip(lo, hi)), self.provenance)
             last, where = self.dense_check(plan)
             if last is None:
-                return plan, "ok", None
+                return plan, Reason.OK, None
         # last resort: one straight segment per lattice step, each in its two cells' box
         configs[0] = start
         cell_lo = np.minimum(configs[:-1], configs[1:]) - half
         cell_hi = np.maximum(configs[:-1], configs[1:]) + half
-        plan = Plan(pair, through_waypoints(configs, cell_lo, cell_hi, 0.0), offsets, grasp_local, list(zip(cell_lo, cell_hi)))
+        plan = Plan(pair, through_waypoints(configs, cell_lo, cell_hi, 0.0), offsets, grasp_local, list(zip(cell_lo, cell_hi)), self.provenance)
         last, where = self.dense_check(plan)
         if last is None:
-            return plan, "ok", None
-        return None, f"verify_{last}", where
+            return plan, Reason.OK, None
+        return None, last, where
 
-    def dense_check(self, plan: Plan) -> tuple[str | None, np.ndarray | None]:
+    def dense_check(self, plan: Plan) -> tuple[Reason | None, np.ndarray | None]:
         """(None, None) if every dense sample is collision-free and within reach, else the
         reason and the configuration (object x, y, yaw, swings) of the first failing sample."""
         configs = plan.path(plan.sample())
@@ -378,24 +385,25 @@ class TransportPlanner:
         reach = np.linalg.norm(bases[:, :, :2] - transform_points(obj, plan.grasp_local), axis=2)
         bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
         if bad.any():
-            return "reach", configs[np.argmax(bad)]
+            return Reason.REACH, configs[np.argmax(bad)]
         space = self.space
         bad = collides(space.object_body, obj, space.object_obstacles, self.config.check_margin)
         if bad.any():
-            return "object_wall", configs[np.argmax(bad)]
+            return Reason.OBJECT_WALL, configs[np.argmax(bad)]
         (x0, y0), (x1, y1) = self.scenario.scene.bounds
         corners = space.base_body.vertices[0]
         for i in range(2):
-            bad = collides(space.base_body, bases[:, i], space.base_obstacles, self.config.check_margin)
-            if bad.any():
-                return "base_obstacle", configs[np.argmax(bad)]
+            for obstacles, reason in ((space.object_obstacles, Reason.BASE_WALL), (space.table_obstacles, Reason.BASE_TABLE)):
+                bad = collides(space.base_body, bases[:, i], obstacles, self.config.check_margin)
+                if bad.any():
+                    return reason, configs[np.argmax(bad)]
             world = transform_points(bases[:, i], corners)
             bad = (world[..., 0].min(1) < x0) | (world[..., 0].max(1) > x1) | (world[..., 1].min(1) < y0) | (world[..., 1].max(1) > y1)
             if bad.any():
-                return "out_of_bounds", configs[np.argmax(bad)]
+                return Reason.OUT_OF_BOUNDS, configs[np.argmax(bad)]
         if plan.swings:  # a rigid formation keeps its bases apart by construction
             other = relative_pose(bases[:, 0], bases[:, 1])
             bad = collides(space.base_body, other, space.base_body, self.config.check_margin)
             if bad.any():
-                return "base_base", configs[np.argmax(bad)]
+                return Reason.BASE_BASE, configs[np.argmax(bad)]
         return None, None

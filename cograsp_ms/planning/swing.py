@@ -23,7 +23,6 @@ import numpy as np
 import shapely
 
 from cograsp_ms import robot_model
-from cograsp_ms.candidates import GRASP_RADIUS
 from cograsp_ms.planning.formation import swung
 
 ARC_STEP = math.radians(0.5)
@@ -37,7 +36,7 @@ MAX_JOINT_JUMP = math.radians(5.0)
 @lru_cache(maxsize=64)
 def arm_follows_swing(beta: float) -> bool:
     """Can the arm keep the gripper on the handle while the base swings from 0 to beta?"""
-    point = (GRASP_RADIUS, 0.0, robot_model.CARRY_HEIGHT)
+    point = (robot_model.GRASP_RADIUS, 0.0, robot_model.CARRY_HEIGHT)
     q = robot_model.solve_horizontal_grasp((0.0, 0.0, 0.0), point, 0.0).q
     steps = max(int(math.ceil(abs(math.degrees(beta)))), 1)
     for b in np.linspace(0.0, beta, steps + 1)[1:]:

@@ -2,12 +2,14 @@
 
 The trajectory file (JSON) holds world coordinates sampled at `rate` Hz:
 {"t": [...], "object": [[x, y, yaw], ...], "robots": [[[x, y, yaw], [x, y, yaw]], ...],
- "grasp_points": [[x, y], [x, y]]} so anyone can check it against the scene file.
+ "grasp_points": [[x, y], [x, y]], "provenance": {...}} so anyone can check it against the
+scene file; the provenance names the scenario, the pair, the planner configuration, the
+carry limits and the code that made it.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +26,7 @@ class TimedTrajectory:
     object: np.ndarray  # (N, 3)
     robots: np.ndarray  # (N, 2, 3)
     grasp_points: np.ndarray  # (2, 2) world, at the start
+    provenance: dict = field(default_factory=dict)
 
     @property
     def duration(self) -> float:
@@ -35,6 +38,7 @@ class TimedTrajectory:
             "object": self.object.round(5).tolist(),
             "robots": self.robots.round(5).tolist(),
             "grasp_points": self.grasp_points.round(5).tolist(),
+            "provenance": self.provenance,
         }
 
     def write(self, path: str | Path) -> None:
@@ -46,4 +50,5 @@ def timed(plan: Plan, rate: float = 50.0, limits: CarryLimits = CarryLimits()) -
     t, s = sample_times(gridpoints, times, speeds, rate)
     obj, bases = plan.poses(s)
     grasp_points = transform_points(obj[:1], plan.grasp_local)[0]
-    return TimedTrajectory(t, obj, bases, grasp_points)
+    info = {**plan.provenance, "pair": list(plan.pair), "carry_limits": asdict(limits), "rate_hz": rate}
+    return TimedTrajectory(t, obj, bases, grasp_points, info)

@@ -14,6 +14,7 @@ import shapely
 
 from cograsp_ms import robot_model
 from cograsp_ms.planning.formation import transform_points
+from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
 MAX_STEP = 0.01
@@ -23,16 +24,14 @@ MAX_TURN = np.deg2rad(1.0)
 @dataclass(frozen=True)
 class Check:
     ok: bool
-    reason: str  # "ok", "too_sparse", "object_wall", "base_wall", "base_table", "base_base", "out_of_bounds", "reach"
+    reason: Reason  # OK or the first failed test
     min_clearance_m: float
     reach_min_m: float
     reach_max_m: float
 
 
 def _footprints(poses: np.ndarray):
-    half_l, half_w = robot_model.FOOTPRINT[0] / 2, robot_model.FOOTPRINT[1] / 2
-    corners = np.array([[-half_l, -half_w], [half_l, -half_w], [half_l, half_w], [-half_l, half_w]])
-    return shapely.polygons(transform_points(poses, corners))
+    return shapely.polygons(transform_points(poses, robot_model.FOOTPRINT_CORNERS))
 
 
 def _prepared(geometry):
@@ -56,28 +55,28 @@ def check_samples(scenario: Scenario, obj: np.ndarray, bases: np.ndarray, grasp_
                            + [np.linalg.norm(np.diff(bases[:, i, :2], axis=0), axis=1) for i in range(2)])  # fmt: skip
     turns = np.abs(np.diff(np.concatenate([obj[:, 2:], bases[:, :, 2]], axis=1), axis=0))
     if len(obj) > 1 and (steps.max() > MAX_STEP + 1e-9 or turns.max() > MAX_TURN + 1e-9):
-        return Check(False, "too_sparse", 0.0, 0.0, 0.0)
+        return Check(False, Reason.TOO_SPARSE, 0.0, 0.0, 0.0)
     grasps = transform_points(obj, grasp_local)  # (N, 2, 2)
     reach = np.linalg.norm(bases[:, :, :2] - grasps, axis=2)
     fail = dict(min_clearance_m=0.0, reach_min_m=float(reach.min()), reach_max_m=float(reach.max()))
     if reach.min() < robot_model.REACH_MIN or reach.max() > robot_model.REACH_MAX:
-        return Check(False, "reach", **fail)
+        return Check(False, Reason.REACH, **fail)
     walls, tables = _prepared(scenario.walls), _prepared(scenario.tables)
     bounds = _prepared(scenario.scene.bounds_shape)
     feet = [_footprints(bases[:, i]) for i in range(2)]
     if np.any(shapely.intersects(feet[0], feet[1])):
-        return Check(False, "base_base", **fail)
+        return Check(False, Reason.BASE_BASE, **fail)
     ring = np.array(scenario.carried_outline.exterior.coords[:-1])
     objects = shapely.polygons(transform_points(obj, ring))
     if np.any(shapely.intersects(walls, objects)):
-        return Check(False, "object_wall", **fail)
+        return Check(False, Reason.OBJECT_WALL, **fail)
     for foot in feet:
         if np.any(shapely.intersects(walls, foot)):
-            return Check(False, "base_wall", **fail)
+            return Check(False, Reason.BASE_WALL, **fail)
         if np.any(shapely.intersects(tables, foot)):
-            return Check(False, "base_table", **fail)
+            return Check(False, Reason.BASE_TABLE, **fail)
         if not np.all(shapely.contains(bounds, foot)):
-            return Check(False, "out_of_bounds", **fail)
+            return Check(False, Reason.OUT_OF_BOUNDS, **fail)
     clearance = [_clearance(walls, objects)] + [_clearance(o, f) for f in feet for o in (walls, tables)]
     clearance.append(float(shapely.distance(feet[0], feet[1]).min()))
-    return Check(True, "ok", min(clearance), fail["reach_min_m"], fail["reach_max_m"])
+    return Check(True, Reason.OK, min(clearance), fail["reach_min_m"], fail["reach_max_m"])
