@@ -27,7 +27,7 @@ def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | Non
     oracle = oracle or FeasibilityOracle(scenario)
     plan, reason = oracle.plan(i, j)
     if plan is None:
-        return ExecutionResult(False, "plan_infeasible", 0.0, 0.0, 0.0, float("nan"), float("nan"), 0.0, 0.0), None
+        return ExecutionResult.infeasible(), None
     trajectory = timed(plan)
     pair = (oracle.candidates[i], oracle.candidates[j])
     env = make_env(scenario, [c.base_pose for c in pair], render=video_dir is not None)

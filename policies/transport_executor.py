@@ -6,43 +6,119 @@ tracking the TOPP-RA-timed trajectory (absolute base-pose PD targets, i.e. feed-
 of the timed path plus the drives' feedback) while the arms hold their posture — or,
 where the plan swings a base about its handle, follow IK that keeps the gripper where it
 is on the object — coordinated lowering at the goal, release, retreat. Nothing but
-friction holds the object. Every control step is checked: slip of each handle in its
+friction holds the object. Every carry step is checked: slip of each handle in its
 gripper frame, both pads in contact, reach annulus, arm joint limits, wall/table contact.
+Success is the task's own `evaluate()` verdict at the end with no per-step check failed.
+The object's and the bases' errors against the plan are recorded at every step of the
+lift, carry and lowering.
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass, field, fields
 
 import numpy as np
 import torch
 from mani_skill.utils.structs.pose import Pose
 
-from cograsp_ms import robot_model
+from cograsp_ms import robot_model, success
 from cograsp_ms.planning.formation import relative_pose
 from cograsp_ms.planning.trajectory import TimedTrajectory
+from cograsp_ms.reasons import Reason
 
-SLIP_LIMIT = 0.02
-"""Largest allowed drift of a handle in its gripper frame during the carry (m)."""
-GOAL_TOLERANCE = 0.25
 LOWER_TCP_HEIGHT = 0.25
+PHASES = ("lift", "carry", "swing", "lower")
+"""Tracked phases; "swing" is the part of the carry where a base's planned pose relative
+to the object changes (it swings about its handle)."""
+SWING_RATE = 1e-3
+"""A carry step is a swing where some base's planned pose in the object frame changes
+faster than this (m/s, rad/s); Bezier segments of constant swing do not change it at all."""
+QUANTITIES = (("object_pos", "m"), ("object_yaw", "rad"), ("base_pos", "m"), ("base_yaw", "rad"))
+"""Tracked errors and their units, as named in the result's fields."""
+NAN = float("nan")
+
+
+@dataclass(frozen=True)
+class Tracking:
+    """Errors against the plan, one row per tracked control step: planar distance (m) and
+    absolute yaw difference (rad) of the object and of each base."""
+
+    phase: np.ndarray  # (N,) names from PHASES
+    object_pos: np.ndarray  # (N,)
+    object_yaw: np.ndarray  # (N,)
+    base_pos: np.ndarray  # (N, 2)
+    base_yaw: np.ndarray  # (N, 2)
+
+    @classmethod
+    def from_rows(cls, phases: list[str], errors: list) -> Tracking:
+        """Per step: a phase and (object pos, object yaw, base pos x2, base yaw x2)."""
+        e = np.asarray(errors, dtype=float).reshape(len(phases), 6)
+        return cls(np.asarray(phases, dtype=str), e[:, 0], e[:, 1], e[:, 2:4], e[:, 4:6])
+
+    @classmethod
+    def concatenate(cls, parts: list[Tracking]) -> Tracking:
+        return cls(*(np.concatenate([getattr(p, f.name) for p in parts]) for f in fields(cls)))
+
+    def select(self, rows: np.ndarray) -> Tracking:
+        return Tracking(*(getattr(self, f.name)[rows] for f in fields(self)))
+
+    def distribution(self, stats=("max", "p99")) -> dict[str, float]:
+        """{"object_pos_err_max_m": ..., "object_pos_err_p99_m": ..., ...} over all steps and
+        both bases; a stat is "max" or "p<percentile>"; NaN where no step was tracked."""
+        out = {}
+        for name, unit in QUANTITIES:
+            values = getattr(self, name).ravel()
+            for stat in stats:
+                q = 100.0 if stat == "max" else float(stat[1:])
+                out[f"{name}_err_{stat}_{unit}"] = float(np.percentile(values, q)) if values.size else float("nan")
+        return out
+
+    def by_phase(self) -> dict[str, dict]:
+        """Steps, maxima and p99 of each phase that occurred."""
+        return {p: {"steps": int(n), **self.select(self.phase == p).distribution()} for p in PHASES if (n := np.sum(self.phase == p))}
 
 
 @dataclass
 class ExecutionResult:
+    """`success` = the task's evaluate() success at the end and no per-step check failed;
+    `reason` names the first thing that went wrong (the per-step failure, else why the task
+    did not succeed). Measured values are NaN when nothing was executed."""
+
     success: bool
-    reason: str
-    max_slip_m: float
-    reach_min_m: float
-    reach_max_m: float
-    final_pos_err_m: float
-    final_yaw_err_rad: float
-    sim_seconds: float
-    wall_seconds: float
+    reason: Reason
+    task_success: bool
+    task_fail: bool
+    step_failure: Reason | None
+    """First per-step check that failed: grasp_slip, dropped, reach_violation, joint_limit, collision."""
+    max_slip_m: float = NAN
+    reach_min_m: float = NAN
+    reach_max_m: float = NAN
+    final_pos_err_m: float = NAN
+    final_yaw_err_rad: float = NAN
+    object_pos_err_max_m: float = NAN
+    object_pos_err_p99_m: float = NAN
+    object_yaw_err_max_rad: float = NAN
+    object_yaw_err_p99_rad: float = NAN
+    base_pos_err_max_m: float = NAN
+    base_pos_err_p99_m: float = NAN
+    base_yaw_err_max_rad: float = NAN
+    base_yaw_err_p99_rad: float = NAN
+    tracking_by_phase: dict = field(default_factory=dict)
+    sim_seconds: float = 0.0
+    wall_seconds: float = 0.0
+    tracking: Tracking | None = field(default=None, repr=False, compare=False)
+    """Per-step errors (the executor's `tracking`); not part of the JSON."""
+
+    @classmethod
+    def infeasible(cls) -> ExecutionResult:
+        return cls(success=False, reason=Reason.PLAN_INFEASIBLE, task_success=False, task_fail=False, step_failure=None)
 
     def to_json(self) -> dict:
-        return asdict(self)
+        out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "tracking"}
+        out["reason"] = self.reason.value
+        out["step_failure"] = None if self.step_failure is None else self.step_failure.value
+        return out
 
 
 class TransportExecutor:
@@ -58,16 +134,29 @@ class TransportExecutor:
         self.dt = 1.0 / self.task.control_freq
         self.arm_q = [np.asarray(a.keyframes["rest"].qpos[3:9], dtype=float) for a in self.agents]
         self.gripper = [1.0, 1.0]
-        self.base_target = [a.base_pose_2d[0].cpu().numpy().astype(float) for a in self.agents]
+        self.base_target = [self._base_pose(k) for k in range(2)]
         self.base_velocity = [np.zeros(3), np.zeros(3)]
         self.steps = 0
         self.max_slip, self.reach_min, self.reach_max = 0.0, np.inf, 0.0
-        self.failure: str | None = None
+        self.failure: Reason | None = None
         self.arm_limits = [a.robot.get_qlimits()[0, 3:9].cpu().numpy().T for a in self.agents]
+        self.reference: tuple[str, np.ndarray, list[np.ndarray]] | None = None
+        """(phase, planned object pose, planned base poses) the step being taken is measured against."""
+        self._phases: list[str] = []
+        self._errors: list[list[float]] = []
+        self.tracking = Tracking.from_rows([], [])
 
     # ------------------------------------------------------------------ helpers
     def _handle(self, k: int) -> np.ndarray:
         return self.task.handle_positions[0, self.handles[k]].cpu().numpy().astype(float)
+
+    def _base_pose(self, k: int) -> np.ndarray:
+        return self.agents[k].base_pose_2d[0].cpu().numpy().astype(float)
+
+    def _object_pose(self) -> np.ndarray:
+        """Planar (x, y, yaw) of the object (yaw about the vertical of an upright object)."""
+        pose = self.task.object.pose
+        return np.array([*pose.p[0, :2].tolist(), 2 * np.arctan2(pose.q[0, 3].item(), pose.q[0, 0].item())])
 
     def _ik(self, k: int, point) -> np.ndarray:
         return robot_model.face_and_grasp(self.base_target[k], point, self.arm_q[k])
@@ -81,7 +170,14 @@ class TransportExecutor:
         self.steps += 1
         if check_carry and self.failure is None:
             self._check(info)
+        if self.reference is not None:
+            self._track(*self.reference)
         return info
+
+    def _track(self, phase: str, planned_object, planned_bases):
+        bases = [pose_error(self._base_pose(k), planned_bases[k]) for k in range(2)]
+        self._phases.append(phase)
+        self._errors.append([*pose_error(self._object_pose(), planned_object), bases[0][0], bases[1][0], bases[0][1], bases[1][1]])
 
     def _check(self, info):
         handles = self.task.handle_positions[:, list(self.handles)]  # (1, 2, 3), once per step
@@ -95,15 +191,15 @@ class TransportExecutor:
             q = qpos[3:9]
             lo, hi = self.arm_limits[k]
             if not bool(info[f"grasped_by_{k}"][0]):
-                self.failure = "dropped"
-            elif slip > SLIP_LIMIT:
-                self.failure = "grasp_slip"
-            elif not robot_model.REACH_MIN - 0.01 <= reach <= robot_model.REACH_MAX + 0.01:
-                self.failure = "reach_violation"
+                self.failure = Reason.DROPPED
+            elif slip > success.SLIP_LIMIT:
+                self.failure = Reason.GRASP_SLIP
+            elif not robot_model.REACH_MIN - success.REACH_TOLERANCE <= reach <= robot_model.REACH_MAX + success.REACH_TOLERANCE:
+                self.failure = Reason.REACH_VIOLATION
             elif np.any(q < lo - 1e-3) or np.any(q > hi + 1e-3):
-                self.failure = "joint_limit"
+                self.failure = Reason.JOINT_LIMIT
         if self.failure is None and bool(info["collision"][0]):
-            self.failure = "collision"
+            self.failure = Reason.COLLISION
 
     def _interpolate_arms(self, goals, seconds, check=False):
         starts = [q.copy() for q in self.arm_q]
@@ -124,17 +220,17 @@ class TransportExecutor:
         """(x, y, yaw) poses of the trajectory, linearly interpolated at times t."""
         return np.stack([np.interp(t, self.trajectory.t, poses[:, d]) for d in range(3)], axis=1)
 
-    def _arm_tracks(self, t, tracks) -> list[np.ndarray | None]:
+    def _arm_tracks(self, obj, tracks) -> list[np.ndarray | None]:
         """Per carry step, arm joints keeping each TCP fixed in the planned object frame as
         the base swings about its handle; None for a base whose pose relative to the
         object never changes (its arm just holds)."""
-        obj = self._resampled(t, self.trajectory.object)
         out = []
         for k, track in enumerate(tracks):
             if np.ptp(relative_pose(obj, track), axis=0).max() < 1e-4:
                 out.append(None)
                 continue
-            on_object = np.linalg.inv(robot_model.base_frame(obj[0])) @ robot_model.tcp_world_pose(track[0], self.arm_q[k])
+            start = np.linalg.inv(robot_model.base_frame(self.trajectory.object[0]))
+            on_object = start @ robot_model.tcp_world_pose(self.trajectory.robots[0, k], self.arm_q[k])
             q, joints = self.arm_q[k], []
             for frame, base in zip(obj, track):
                 result = robot_model.solve_arm_ik(base, robot_model.base_frame(frame) @ on_object, seed=q)
@@ -143,9 +239,15 @@ class TransportExecutor:
             out.append(np.array(joints))
         return out
 
+    def _phase_labels(self, obj, tracks) -> np.ndarray:
+        """"swing" for carry steps at which some base moves relative to the planned object."""
+        rates = [np.abs(np.gradient(relative_pose(obj, track), self.dt, axis=0)).max(axis=1) for track in tracks]
+        return np.where(np.max(rates, axis=0) > SWING_RATE, "swing", "carry")
+
     # ------------------------------------------------------------------ run
     def run(self) -> ExecutionResult:
         start_wall = time.perf_counter()
+        plan = self.trajectory
         handles = [self._handle(k) for k in range(2)]
         approach = [(h[:2] - b[:2]) / np.linalg.norm(h[:2] - b[:2]) for h, b in zip(handles, self.base_target)]
         pre = [h - self.pregrasp_offset * np.array([d[0], d[1], 0.0]) for h, d in zip(handles, approach)]
@@ -156,21 +258,27 @@ class TransportExecutor:
         lifted = [h.copy() for h in handles]
         for p in lifted:
             p[2] = robot_model.CARRY_HEIGHT
+        self.reference = ("lift", plan.object[0], list(plan.robots[0]))
         self._cartesian(handles, lifted, self.lift_s)
         handle_poses = [Pose.create_from_pq(self.task.handle_positions[:, h]) for h in self.handles]
         self.anchor = [(a.tcp_pose.inv() * handle_poses[k]).p[0].cpu().numpy() for k, a in enumerate(self.agents)]
-        # carry: bases follow the timed trajectory at the control rate, arms hold
-        t = np.arange(0.0, self.trajectory.duration + self.dt, self.dt)
-        tracks = [self._resampled(t, self.trajectory.robots[:, k]) for k in range(2)]
+        # carry: bases follow the timed trajectory at the control rate, arms hold; each step
+        # commands (and is measured against) the plan at the step's end, when the drives
+        # have had the whole step to reach it
+        t = np.arange(self.dt, plan.duration + self.dt, self.dt)
+        obj = self._resampled(t, plan.object)
+        tracks = [self._resampled(t, plan.robots[:, k]) for k in range(2)]
         for k, track in enumerate(tracks):
             # the base's yaw joint is continuous: follow the plan on the branch the base is on
             track[:, 2] += 2 * np.pi * np.round((self.base_target[k][2] - track[0, 2]) / (2 * np.pi))
         velocities = [np.gradient(track, self.dt, axis=0) for track in tracks]
-        arms = self._arm_tracks(t, tracks)
+        arms = self._arm_tracks(obj, tracks)
+        phases = self._phase_labels(obj, tracks)
         for n in range(len(t)):
             self.base_target = [tracks[k][n] for k in range(2)]
             self.base_velocity = [velocities[k][n] for k in range(2)]
             self.arm_q = [self.arm_q[k] if arms[k] is None else arms[k][n] for k in range(2)]
+            self.reference = (str(phases[n]), obj[n], self.base_target)
             self._step(check_carry=True)
             if self.failure is not None:
                 break
@@ -180,32 +288,46 @@ class TransportExecutor:
         if self.failure is None:
             held = [self._handle(k) for k in range(2)]
             low = [h - np.array([0, 0, h[2] - LOWER_TCP_HEIGHT]) for h in held]
+            self.reference = ("lower", plan.object[-1], self.base_target)
             self._cartesian(held, low, self.lower_s)
+            self.reference = None
             self.gripper = [1.0, 1.0]
             self._interpolate_arms(self.arm_q, self.release_s)
             retreat = [self._ik(k, low[k] - self.pregrasp_offset * np.array([*approach_now(self.agents[k]), 0.0])) for k in range(2)]
             self._interpolate_arms(retreat, self.approach_s)
             for _ in range(int(1.0 / self.dt)):
-                info = self._step()
-        pose = self.task.object.pose
-        pos_err = float(np.linalg.norm(pose.p[0, :2].cpu().numpy() - np.asarray(self.task.scenario.goal)))
-        final_yaw = float(2 * np.arctan2(pose.q[0, 3].item(), pose.q[0, 0].item()))
-        yaw_err = float(abs((final_yaw - self.trajectory.object[-1, 2] + np.pi) % (2 * np.pi) - np.pi))
-        reason = self.failure
-        if reason is None:
-            info = self.task.get_info()
-            if not bool(info["object_upright"][0]):
-                reason = "dropped"
-            elif bool(info["collision"][0]):
-                reason = "collision"
-            elif pos_err > GOAL_TOLERANCE:
-                reason = "goal_missed"
+                self._step()
+        return self._result(time.perf_counter() - start_wall)
+
+    def _result(self, wall_seconds: float) -> ExecutionResult:
+        """The task's verdict at the end beside the executor's per-step checks."""
+        self.tracking = Tracking.from_rows(self._phases, self._errors)
+        verdict = self.task.evaluate()
+        task_success, task_fail = bool(verdict["success"][0]), bool(verdict["fail"][0])
+        pos_err = float(np.linalg.norm(self._object_pose()[:2] - np.asarray(self.task.scenario.goal)))
+        reason = self.failure or (Reason.OK if task_success else task_failure(verdict))
         return ExecutionResult(
-            success=reason is None, reason=reason or "ok", max_slip_m=self.max_slip,
-            reach_min_m=float(self.reach_min), reach_max_m=float(self.reach_max),
-            final_pos_err_m=pos_err, final_yaw_err_rad=yaw_err,
-            sim_seconds=self.steps * self.dt, wall_seconds=time.perf_counter() - start_wall,
+            success=task_success and self.failure is None, reason=reason, task_success=task_success, task_fail=task_fail,
+            step_failure=self.failure, max_slip_m=self.max_slip, reach_min_m=float(self.reach_min), reach_max_m=float(self.reach_max),
+            final_pos_err_m=pos_err, final_yaw_err_rad=pose_error(self._object_pose(), self.trajectory.object[-1])[1],
+            **self.tracking.distribution(), tracking_by_phase=self.tracking.by_phase(),
+            sim_seconds=self.steps * self.dt, wall_seconds=wall_seconds, tracking=self.tracking,
         )  # fmt: skip
+
+
+def task_failure(verdict: dict) -> Reason:
+    """Why the task's evaluate() did not count the transport a success."""
+    if bool(verdict["collision"][0]):
+        return Reason.COLLISION
+    if bool(verdict["dropped"][0]):
+        return Reason.DROPPED
+    return Reason.GOAL_MISSED
+
+
+def pose_error(pose, planned) -> tuple[float, float]:
+    """Planar distance and absolute wrapped yaw difference of two (x, y, yaw) poses."""
+    yaw = (pose[2] - planned[2] + np.pi) % (2 * np.pi) - np.pi
+    return float(np.hypot(pose[0] - planned[0], pose[1] - planned[1])), float(abs(yaw))
 
 
 def approach_now(agent) -> np.ndarray:

@@ -1,12 +1,16 @@
 """Full-physics execution of planned pairs: friction grasps, tracking, checks."""
 
+import json
+import math
+
 import numpy as np
 import pytest
 
 from cograsp_ms.execution import execute_pair, make_env
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.trajectory import TimedTrajectory
-from cograsp_ms.policies.transport_executor import TransportExecutor
+from cograsp_ms.policies.transport_executor import ExecutionResult, Tracking, TransportExecutor
+from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 from conftest import assert_held_only_by_friction
 
@@ -21,6 +25,23 @@ def first_feasible(oracle, seed=0):
     raise AssertionError("no feasible pair found")
 
 
+def assert_succeeded_on_plan(result, phases):
+    """The task's verdict and the per-step checks agree on success, and the object and the
+    bases stayed within a few centimetres of their planned poses in every phase."""
+    assert result.success and result.task_success and not result.task_fail, result
+    assert result.step_failure is None and result.reason == Reason.OK
+    assert result.max_slip_m < 0.02
+    assert result.final_pos_err_m <= 0.25
+    assert set(result.tracking_by_phase) == set(phases)
+    for stats in [result.to_json(), *result.tracking_by_phase.values()]:
+        errors = {k: v for k, v in stats.items() if "_err_" in k and not k.startswith("final")}
+        assert len(errors) == 8 and all(math.isfinite(v) for v in errors.values()), stats
+        assert stats["object_pos_err_max_m"] < 0.05 and stats["base_pos_err_max_m"] < 0.05, stats
+        assert stats["object_yaw_err_max_rad"] < 0.1 and stats["base_yaw_err_max_rad"] < 0.1, stats
+        assert stats["object_pos_err_p99_m"] <= stats["object_pos_err_max_m"]
+    assert json.loads(json.dumps(result.to_json()))["reason"] == "ok"
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("scene,obj,table,yaw", [("lab", "lab_bar", 0, 0), ("train_a", "long_bar", 2, 5)])
 def test_planned_pair_carries_the_object_to_the_goal(tmp_path, scene, obj, table, yaw):
@@ -28,10 +49,8 @@ def test_planned_pair_carries_the_object_to_the_goal(tmp_path, scene, obj, table
     oracle = FeasibilityOracle(scenario)
     i, j = first_feasible(oracle)
     result, video = execute_pair(scenario, i, j, video_dir=tmp_path, oracle=oracle)
-    assert result.success, result
-    assert result.max_slip_m < 0.02
+    assert_succeeded_on_plan(result, phases={"lift", "carry", "lower"})
     assert 0.35 <= result.reach_min_m and result.reach_max_m <= 0.70
-    assert result.final_pos_err_m <= 0.25
     assert video is not None and (tmp_path / video.split("/")[-1]).stat().st_size > 10_000
 
 
@@ -44,9 +63,7 @@ def test_pair_whose_base_must_swing_carries_the_object(tmp_path):
     m = len(oracle.candidates)
     i, j = next((i, j) for i in range(m) for j in range(i + 1, m) if oracle.plan(i, j)[1] == "ok_swing")
     result, _ = execute_pair(scenario, i, j, oracle=oracle)
-    assert result.success, result
-    assert result.max_slip_m < 0.02
-    assert result.final_pos_err_m <= 0.25
+    assert_succeeded_on_plan(result, phases={"lift", "carry", "swing", "lower"})
 
 
 def test_trajectory_forced_through_a_wall_fails_with_collision():
@@ -66,7 +83,33 @@ def test_trajectory_forced_through_a_wall_fails_with_collision():
     env = make_env(scenario, [cands[i].base_pose, cands[j].base_pose], render=False)
     env.reset(seed=0)
     assert_held_only_by_friction(env, env.unwrapped.object)
-    result = TransportExecutor(env, trajectory, (cands[i].handle, cands[j].handle)).run()
+    executor = TransportExecutor(env, trajectory, (cands[i].handle, cands[j].handle))
+    result = executor.run()
     env.close()
-    assert not result.success
-    assert result.reason == "collision"
+    assert not result.success and not result.task_success
+    assert result.reason == result.step_failure == Reason.COLLISION
+    assert result.to_json()["step_failure"] == "collision"
+    carried = executor.tracking.phase == "carry"
+    assert carried.any() and np.all(np.isfinite(executor.tracking.object_pos[carried]))
+
+
+def test_infeasible_result_has_nothing_measured():
+    result = ExecutionResult.infeasible()
+    assert not result.success and result.reason == Reason.PLAN_INFEASIBLE and result.step_failure is None
+    report = result.to_json()
+    assert report["reason"] == "plan_infeasible" and "tracking" not in report
+    assert math.isnan(report["max_slip_m"]) and math.isnan(report["object_pos_err_max_m"])
+    assert report["tracking_by_phase"] == {}
+
+
+def test_tracking_statistics_per_phase():
+    phases = ["lift"] * 2 + ["carry"] * 100
+    errors = [[0.001, 0.0, 0.0, 0.0, 0.0, 0.0]] * 2 + [[k / 1000, 0.01, 0.002, 0.003, 0.0, 0.0] for k in range(100)]
+    tracking = Tracking.from_rows(phases, errors)
+    stats = tracking.distribution(("max", "p50", "p99"))
+    assert stats["object_pos_err_max_m"] == pytest.approx(0.099)
+    assert stats["object_pos_err_p50_m"] == pytest.approx(np.median([0.001, 0.001, *np.arange(100) / 1000]))
+    assert stats["base_pos_err_max_m"] == pytest.approx(0.003)
+    by_phase = tracking.by_phase()
+    assert list(by_phase) == ["lift", "carry"] and by_phase["lift"]["steps"] == 2
+    assert by_phase["lift"]["object_pos_err_max_m"] == pytest.approx(0.001)
