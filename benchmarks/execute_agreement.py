@@ -8,17 +8,15 @@ Run: .venv/bin/python benchmarks/execute_agreement.py [--pairs 30] [--seed 0] [-
 """
 
 import argparse
+import itertools
 import json
+import sys
 import time
 
 import numpy as np
 
-from cograsp_ms import specs
+from common import feasible_pairs, provenance
 from cograsp_ms.execution import execute_pair
-from cograsp_ms.oracle import FeasibilityOracle
-from cograsp_ms.scenario import Scenario
-
-SCENARIOS = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar")]
 
 
 def main():
@@ -29,20 +27,11 @@ def main():
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     runs, start = [], time.perf_counter()
-    while len(runs) < args.pairs:
-        scene, obj = SCENARIOS[len(runs) % len(SCENARIOS)]
-        spec = specs.load_scene(scene)
-        scenario = Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
-        oracle = FeasibilityOracle(scenario)
-        m = len(oracle.candidates)
-        for _ in range(5000 if args.swinging else 200):
-            i, j = (int(v) for v in rng.choice(m, size=2, replace=False))
-            plan, reason = oracle.plan(i, j)
-            if plan is not None and (reason == "ok_swing" or not args.swinging):
-                result, _ = execute_pair(scenario, i, j, oracle=oracle)
-                runs.append(dict(scene=scene, object=obj, table=scenario.table, yaw=round(scenario.yaw, 4), pair=[i, j], swings=plan.swings, **result.to_json()))
-                print(json.dumps(runs[-1]), flush=True, file=__import__("sys").stderr)
-                break
+    for scenario, oracle, i, j, plan in itertools.islice(feasible_pairs(rng, args.swinging), args.pairs):
+        result, _ = execute_pair(scenario, i, j, oracle=oracle)
+        runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
+                         pair=[i, j], swings=plan.swings, **result.to_json()))  # fmt: skip
+        print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
     ok = [r for r in runs if r["success"]]
     print(json.dumps({
         "runs": len(runs),
@@ -53,6 +42,7 @@ def main():
         "sim_seconds": sum(r["sim_seconds"] for r in runs),
         "wall_seconds": round(time.perf_counter() - start, 1),
         "runs_detail": runs,
+        "provenance": provenance(swinging_only=args.swinging),
     }))
 
 

@@ -1,0 +1,81 @@
+"""Tracking error in full physics: how far the object and the bases run from their plan.
+
+Executes planner-feasible pairs of the shipped training scenes, sampled as
+execute_agreement.py samples them (--pairs of any kind, then --swinging more that the
+refinement plans with a swing; a pair is run once), and pools the executor's per-step
+errors against the TOPP-RA-timed plan. Prints one JSON object: for rigid carries,
+swinging carries and all, per phase (lift, carry, swing, lower) and over all phases, the
+max, p50, p95 and p99 of the object's and the bases' planar position and yaw error; each
+run's outcome and maxima; provenance.
+Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0]
+"""
+
+import argparse
+import itertools
+import json
+import sys
+import time
+
+import numpy as np
+
+from common import feasible_pairs, provenance
+from cograsp_ms.execution import execute_pair
+from cograsp_ms.policies.transport_executor import PHASES, Tracking
+
+STATS = ("max", "p50", "p95", "p99")
+
+
+def distribution(tracking: Tracking) -> dict:
+    """Per phase and over all phases: steps and the STATS of every tracked error."""
+    parts = {"all": tracking, **{p: tracking.select(tracking.phase == p) for p in PHASES}}
+    return {name: {"steps": len(part.phase), **part.distribution(STATS)} for name, part in parts.items() if len(part.phase)}
+
+
+def sampled(args):
+    """(scenario, oracle, i, j, plan): --pairs of any kind, then --swinging swinging ones."""
+    seen = set()
+    streams = [(args.pairs, False), (args.swinging, True)]
+    for n, swinging in streams:
+        fresh = (s for s in feasible_pairs(np.random.default_rng(args.seed), swinging) if key(s) not in seen)
+        for sample in itertools.islice(fresh, n):
+            seen.add(key(sample))
+            yield sample
+
+
+def key(sample) -> tuple:
+    scenario, _, i, j, _ = sample
+    return scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), i, j
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--pairs", type=int, default=30, help="planner-feasible pairs of any kind")
+    parser.add_argument("--swinging", type=int, default=10, help="further pairs planned with a swing")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    start = time.perf_counter()
+    runs, tracks = [], {"rigid": [], "swinging": []}
+    for scenario, oracle, i, j, plan in sampled(args):
+        result, _ = execute_pair(scenario, i, j, oracle=oracle)
+        tracks["swinging" if plan.swings else "rigid"].append(result.tracking)
+        summary = {k: v for k, v in result.to_json().items() if k != "tracking_by_phase"}
+        runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
+                         pair=[i, j], swings=plan.swings, **summary))  # fmt: skip
+        print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
+    pooled = {kind: Tracking.concatenate(parts) for kind, parts in tracks.items() if parts}
+    pooled["all"] = Tracking.concatenate([t for parts in tracks.values() for t in parts])
+    print(json.dumps({
+        "executions": len(runs),
+        "rigid": len(tracks["rigid"]),
+        "swinging": len(tracks["swinging"]),
+        "succeeded": sum(r["success"] for r in runs),
+        "failures": [r for r in runs if not r["success"]],
+        "tracking": {kind: distribution(t) for kind, t in pooled.items()},
+        "runs": runs,
+        "wall_seconds": round(time.perf_counter() - start, 1),
+        "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed),
+    }))  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
