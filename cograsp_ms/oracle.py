@@ -25,6 +25,7 @@ class Labels:
     reasons: dict[Reason, int]  # how many unordered pairs ended with each reason
     seconds: float
     provenance: dict = field(default_factory=dict)
+    codes: np.ndarray | None = None  # (m, m) int8: Reason.code of every ordered pair
 
     def to_json(self) -> dict:
         return {"candidates": [c.as_list() for c in self.candidates], "S": self.S.astype(int).tolist(),
@@ -41,15 +42,17 @@ class FeasibilityOracle:
         start = time.perf_counter()
         m = len(self.candidates)
         S = np.zeros((m, m), dtype=np.uint8)
+        codes = np.full((m, m), Reason.SAME_HANDLE.code, dtype=np.int8)
         reasons: dict[Reason, int] = {}
         for i in range(m):
             for j in range(i + 1, m):
                 plan, reason = self.planner.plan(i, j)
                 S[i, j] = S[j, i] = plan is not None
+                codes[i, j] = codes[j, i] = reason.code
                 reasons[reason] = reasons.get(reason, 0) + 1
             if progress is not None:
                 progress(i)
-        return Labels(self.candidates, S, reasons, time.perf_counter() - start, self.planner.provenance)
+        return Labels(self.candidates, S, reasons, time.perf_counter() - start, self.planner.provenance, codes)
 
     def plan(self, i: int, j: int) -> tuple[Plan | None, Reason]:
         """The plan of the ordered pair: robot 0 takes candidate i, robot 1 candidate j."""

@@ -49,11 +49,11 @@ class CoGraspTransportEnv(BaseEnv):
 
     goal_tolerance = success.GOAL_TOLERANCE
     upright_cos = np.cos(np.deg2rad(success.UPRIGHT_DEG))
-    map_size = 224
-    """Side of the top-down map image in pixels (the CE model's input)."""
 
     def __init__(self, *args, robot_uids=("dingo_gen3lite", "dingo_gen3lite"), scene="lab", object="lab_bar",
-                 table=0, yaw=0, yaw_rad=None, robot_poses=None, **kwargs):  # fmt: skip
+                 table=0, yaw=0, yaw_rad=None, robot_poses=None, map_size=224, **kwargs):  # fmt: skip
+        self.map_size = int(map_size)
+        """Side of the top-down map image in pixels (the CE model's input)."""
         self.scenario = Scenario.load(scene, object, table, yaw_index=yaw, yaw_rad=yaw_rad)
         self.robot_poses = None if robot_poses is None else checked_robot_poses(self.scenario, robot_poses)
         super().__init__(*args, robot_uids=robot_uids, **kwargs)

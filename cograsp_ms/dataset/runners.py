@@ -1,0 +1,100 @@
+"""Backends that run the per-scenario functions: a local process pool or Ray.
+
+Both run the same two functions of record.py on the same jobs and stream
+(index, kind, payload) back to the one writer as results finish: `label_record` on
+`workers` processes that import only the planner, and `MapRenderer.render` on one
+rendering process (a Ray actor on a cluster) that keeps its simulated scene between
+scenarios. Rendering is about a second per scenario against ten of labelling, so one
+renderer keeps up with many labellers.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+from cograsp_ms.dataset.record import MapRenderer, label_record
+
+_renderer: MapRenderer | None = None
+
+
+def _start_renderer(size: int) -> None:
+    global _renderer
+    _renderer = MapRenderer(size)
+
+
+def _render(entry, seed: int):
+    return _renderer.render(entry, seed)
+
+
+class ProcessPool:
+    """`workers` labelling processes and one rendering process, started fresh (spawn):
+    a forked copy of a parent that has touched SAPIEN or numba threads is not safe."""
+
+    name = "process pool"
+
+    def __init__(self, workers: int):
+        self.workers = workers
+
+    def close(self) -> None:
+        pass
+
+    def results(self, jobs: dict, config, map_size: int, seed: int):
+        context = multiprocessing.get_context("spawn")
+        labels = ProcessPoolExecutor(self.workers, mp_context=context)
+        maps = ProcessPoolExecutor(1, mp_context=context, initializer=_start_renderer, initargs=(map_size,))
+        try:
+            pending = {labels.submit(label_record, entry, config): (i, "label") for i, entry in jobs.items()}
+            pending.update({maps.submit(_render, entry, seed): (i, "map") for i, entry in jobs.items()})
+            while pending:
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                for future in done:
+                    index, kind = pending.pop(future)
+                    yield index, kind, future.result()
+        finally:
+            for executor in (labels, maps):
+                executor.shutdown(wait=False, cancel_futures=True)
+
+
+class _RenderActor:
+    def __init__(self, size: int):
+        self.renderer = MapRenderer(size)
+
+    def render(self, entry, seed: int):
+        return self.renderer.render(entry, seed)
+
+
+class RayCluster:
+    """Ray: a local instance (`address=None`, `workers` CPUs) or a running cluster."""
+
+    name = "ray"
+
+    def __init__(self, workers: int, address: str | None):
+        import ray
+
+        self.ray, self.started = ray, not ray.is_initialized()
+        if self.started:
+            local = dict(num_cpus=workers, include_dashboard=False) if address is None else {}
+            ray.init(address=address, log_to_driver=False, logging_level="ERROR", **local)
+
+    def close(self) -> None:
+        if self.started:
+            self.ray.shutdown()
+
+    def results(self, jobs: dict, config, map_size: int, seed: int):
+        ray = self.ray
+        label = ray.remote(num_cpus=1)(label_record)
+        actor = ray.remote(num_cpus=0)(_RenderActor).remote(map_size)
+        pending = {label.remote(entry, config): (i, "label") for i, entry in jobs.items()}
+        pending.update({actor.render.remote(entry, seed): (i, "map") for i, entry in jobs.items()})
+        try:
+            while pending:
+                done, _ = ray.wait(list(pending), num_returns=1)
+                for ref in done:
+                    index, kind = pending.pop(ref)
+                    yield index, kind, ray.get(ref)
+        finally:
+            for ref, (_, kind) in pending.items():
+                if kind == "label":
+                    ray.cancel(ref, force=True)
+            ray.kill(actor)

@@ -1,0 +1,133 @@
+"""The dataset file (HDF5, schema in docs/FORMATS.md) and the journal that makes a long
+generation survive a kill.
+
+HDF5 is not crash-safe: a process killed mid-write can leave the whole file unreadable.
+So a run never writes the file in place. Each finished scenario goes into a journal
+folder beside it (`FILE.partial/`, one `.npz` per scenario, each written to a temporary
+name and renamed, so it is whole or absent) next to `run.json`, the run's identity. A run
+started again with the same command skips what the journal holds; once every scenario is
+in, the HDF5 file is assembled atomically and the journal removed. The content hash runs
+over the records in split order, so it is the same for any worker count, backend,
+completion order or number of interruptions.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import shutil
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from cograsp_ms.reasons import Reason
+from cograsp_ms.specs import SpecError
+from cograsp_ms.writing import atomic_output, write_json_atomic
+
+SCHEMA_VERSION = 1
+ARRAYS = ("map", "V", "G", "handle", "candidates_world", "S", "reason")
+"""Per-scenario datasets, in the order the content hash reads them (less candidates_world,
+which is G in world coordinates)."""
+HASHED = ("map", "G", "handle", "S", "reason")
+COMPRESSED = ("map", "S", "reason")
+
+
+def content_sha256(records) -> str:
+    """Hash over maps, candidates and labels of records given in split order."""
+    digest = hashlib.sha256()
+    for record in records:
+        _update(digest, record)
+    return digest.hexdigest()
+
+
+def _update(digest, record: dict) -> None:
+    for name in HASHED:
+        array = np.ascontiguousarray(record[name])
+        digest.update(f"{name}{array.dtype.str}{array.shape}".encode())
+        digest.update(array.tobytes())
+
+
+class Journal:
+    """The folder of finished scenarios of one run."""
+
+    def __init__(self, out: Path, identity: dict):
+        self.out, self.identity = Path(out), identity
+        self.folder = self.out.with_name(self.out.name + ".partial")
+
+    def open(self, overwrite: bool) -> set[int]:
+        """Indices already done; a journal of another run is an error unless `overwrite`."""
+        run = self.folder / "run.json"
+        if self.folder.exists() and not overwrite:
+            try:
+                theirs = json.loads(run.read_text())
+            except (OSError, ValueError):
+                theirs = None
+            if theirs != self.identity:
+                raise SpecError(f"{self.folder}: an unfinished run with other settings ({_difference(theirs, self.identity)}); "
+                                "rerun its command, or pass --overwrite")  # fmt: skip
+        elif self.folder.exists():
+            shutil.rmtree(self.folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(run, self.identity)
+        for leftover in self.folder.glob(".*"):
+            leftover.unlink()  # temporary files of a killed write
+        return {int(p.stem) for p in self.folder.glob("*.npz")}
+
+    def add(self, index: int, record: dict, attrs: dict) -> None:
+        path = self.folder / f"{index:06d}.npz"
+        with atomic_output(path) as tmp:
+            with open(tmp, "wb") as fh:
+                np.savez(fh, **{k: record[k] for k in ARRAYS}, attrs=np.array(json.dumps(attrs)))
+
+    def load(self, index: int) -> tuple[dict, dict]:
+        with np.load(self.folder / f"{index:06d}.npz") as data:
+            record = {k: data[k] for k in ARRAYS}
+            return record, json.loads(str(data["attrs"]))
+
+    def remove(self) -> None:
+        shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def assemble(journal: Journal, count: int, file_attrs: dict) -> str:
+    """Write the HDF5 file from a complete journal, atomically; returns the content hash."""
+    digest = hashlib.sha256()
+    with atomic_output(journal.out) as tmp:
+        with h5py.File(tmp, "w", track_order=True) as f:
+            group = f.create_group("scenarios", track_order=True)
+            for i in range(count):
+                record, attrs = journal.load(i)
+                _update(digest, record)
+                g = group.create_group(f"{i:06d}")
+                for name in ARRAYS:
+                    options = dict(compression="gzip", compression_opts=4, shuffle=True) if name in COMPRESSED else {}
+                    g.create_dataset(name, data=record[name], track_times=False, **options)
+                for key, value in attrs.items():
+                    g.attrs[key] = value
+            for key, value in {**file_attrs, "content_sha256": digest.hexdigest(), "scenarios": count}.items():
+                f.attrs[key] = value if isinstance(value, (str, int, float)) else json.dumps(value)
+    return digest.hexdigest()
+
+
+def read_attrs(path: Path) -> dict:
+    """The file attributes of a dataset, or a SpecError saying it is not one."""
+    try:
+        with h5py.File(path, "r") as f:
+            attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
+    except (OSError, ValueError) as err:
+        raise SpecError(f"{path}: not a readable CoGrasp-MS dataset ({err}); use --overwrite to replace it") from None
+    if attrs.get("format") != "cograsp-ms-dataset":
+        raise SpecError(f"{path}: not a CoGrasp-MS dataset (no 'format' attribute); use --overwrite to replace it")
+    return attrs
+
+
+def reason_names() -> list[str]:
+    """Reason code -> name, stored with every file so a reader needs no code to decode."""
+    return [str(r) for r in Reason]
+
+
+def _difference(theirs, ours: dict) -> str:
+    if not isinstance(theirs, dict):
+        return "no readable run.json"
+    keys = [k for k in ours if theirs.get(k) != ours[k]] + [k for k in theirs if k not in ours]
+    return "differs in " + ", ".join(keys) if keys else "same"
