@@ -1,0 +1,70 @@
+"""`cograsp dataset-info`: what a dataset file holds, and a contact sheet to look at it."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import h5py
+import numpy as np
+
+from cograsp_ms.dataset import store
+
+
+def describe(path: str | Path) -> dict:
+    """Counts, the m distribution, feasibility and the reasons histogram of a dataset."""
+    attrs = store.read_attrs(Path(path))
+    names = json.loads(attrs["reason_names"])
+    histogram = np.zeros(len(names), dtype=np.int64)
+    ms, feasible, pairs, empty = [], 0, 0, 0
+    with h5py.File(path, "r") as f:
+        for key in f["scenarios"]:
+            g = f["scenarios"][key]
+            S, reason = g["S"][()], g["reason"][()]
+            m = len(S)
+            off_diagonal = ~np.eye(m, dtype=bool)
+            histogram += np.bincount(reason[off_diagonal].astype(np.int64), minlength=len(names))
+            ms.append(m)
+            feasible += int(S.sum())
+            pairs += m * (m - 1)
+            empty += int(not S.any())
+    ms = np.array(ms) if ms else np.zeros(1, dtype=int)
+    return {
+        "scenarios": int(attrs["scenarios"]), "split": attrs["split_name"], "content_sha256": attrs["content_sha256"],
+        "m_min": int(ms.min()), "m_median": float(np.median(ms)), "m_max": int(ms.max()), "pairs": pairs,
+        "feasible": feasible, "feasible_fraction": feasible / max(pairs, 1), "scenarios_without_feasible_pair": empty,
+        "reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n},
+    }  # fmt: skip
+
+
+def contact_sheet(path: str | Path, out: str | Path, count: int = 6) -> None:
+    """Maps of the first scenarios that have a feasible pair, with their candidates (base
+    positions in the model frame) and that pair drawn on them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cograsp_ms.plan_view import save_figure
+
+    with h5py.File(path, "r") as f:
+        groups = [f["scenarios"][k] for k in f["scenarios"]]
+        chosen = [g for g in groups if g["S"][()].any()][:count] or groups[:count]
+        cols = min(3, len(chosen))
+        rows = (len(chosen) + cols - 1) // cols
+        fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 4 * rows), squeeze=False)
+        for ax in axes.flat:
+            ax.axis("off")
+        for ax, g in zip(axes.flat, chosen):
+            image, G, S = g["map"][()], g["G"][()], g["S"][()]
+            size = image.shape[0]
+            # model frame -> pixels: image up = +x, right = -y (record.py)
+            col = (1 - G[:, 1]) / 2 * size - 0.5
+            row = (1 - G[:, 0]) / 2 * size - 0.5
+            ax.imshow(image)
+            ax.scatter(col, row, s=6, c="#1f77b4")
+            if S.any():
+                i, j = np.argwhere(S)[0]
+                ax.scatter(col[[i, j]], row[[i, j]], s=40, c="#d62728", marker="x")
+            ax.set_title(f"{g.attrs['key']}  m={len(G)}  feasible={int(S.sum())}", fontsize=8)
+    save_figure(fig, out)

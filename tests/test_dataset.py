@@ -1,0 +1,138 @@
+"""Dataset generation: splits, determinism across backends and worker counts, resume after
+kill -9, the stored map equals the task's observation, bad inputs."""
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import gymnasium as gym
+import h5py
+import numpy as np
+import pytest
+
+from cograsp_ms.dataset.generate import GenerateOptions, generate
+from cograsp_ms.dataset.splits import load_split
+from cograsp_ms.dataset.torch_data import ScenarioDataset, split_by_scenario
+from cograsp_ms.specs import SpecError
+from conftest import closing
+
+
+@pytest.fixture(scope="module")
+def smoke_file(tmp_path_factory):
+    """The smoke split generated once by the pool with 2 workers (read-only for the tests)."""
+    out = tmp_path_factory.mktemp("smoke") / "smoke.h5"
+    summary = generate(load_split("smoke"), out, GenerateOptions(workers=2))
+    return out, summary
+
+
+def test_shipped_splits_have_the_papers_sizes():
+    assert len(load_split("train").scenarios) == 576
+    assert len(load_split("generalization").scenarios) == 180
+    assert 1 <= len(load_split("smoke").scenarios) <= 6
+
+
+@pytest.mark.parametrize(
+    "group, culprit",
+    [
+        ({"scenes": ["lab"], "objects": ["lab_bar"], "tabels": "all"}, r"groups\[0\]\.tabels: unknown field \(did you mean 'tables'\?\)"),
+        ({"scenes": ["lab"], "objects": ["lab_bar"], "tables": [3]}, r"groups\[0\]\.tables\[0\]: expected a table index in 0\.\.0"),
+        ({"scenes": ["nowhere"], "objects": ["lab_bar"]}, r"groups\[0\]\.scenes\[0\]: nowhere: unknown scene name"),
+        ({"scenes": ["lab"], "objects": ["mine.json"]}, r"mine\.json: file not found"),
+        ({"scenes": ["lab"], "objects": ["lab_bar"], "yaws": 24, "yaw_indices": [24]}, r"groups\[0\]\.yaw_indices\[0\]"),
+        ({"scenes": ["lab"], "objects": ["lab_bar"], "yaws": 1e20}, r"groups\[0\]\.yaws: expected an integer"),
+    ],
+)
+def test_bad_split_files_name_file_and_field(tmp_path, group, culprit):
+    path = tmp_path / "mine_split.json"
+    path.write_text(json.dumps({"name": "mine", "groups": [group]}))
+    with pytest.raises(SpecError, match=culprit):
+        load_split(str(path))
+
+
+def test_user_split_over_her_own_files(tmp_path):
+    from cograsp_ms.paths import ASSET_DIR
+
+    (tmp_path / "my_bar.json").write_text((ASSET_DIR / "objects" / "lab_bar.json").read_text())
+    path = tmp_path / "mine.json"
+    path.write_text(json.dumps({"name": "mine", "groups": [{"scenes": ["lab"], "objects": ["my_bar.json"], "yaws": 24, "yaw_indices": [0]}]}))
+    split = load_split(str(path))
+    assert [s.key() for s in split.scenarios] == ["lab/my_bar/t0/y0of24"]
+
+
+def test_one_hash_for_pool_and_ray_with_one_and_two_workers(smoke_file, tmp_path):
+    _, reference = smoke_file
+    split = load_split("smoke")
+    for name, options in {"pool1": GenerateOptions(workers=1), "ray1": GenerateOptions(workers=1, use_ray=True),
+                          "ray2": GenerateOptions(workers=2, use_ray=True)}.items():  # fmt: skip
+        summary = generate(split, tmp_path / f"{name}.h5", options)
+        assert summary["content_sha256"] == reference["content_sha256"], name
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pool1.h5", "ray1.h5", "ray2.h5"]
+
+
+def test_file_holds_the_schema(smoke_file):
+    path, summary = smoke_file
+    with h5py.File(path, "r") as f:
+        assert f.attrs["format"] == "cograsp-ms-dataset" and f.attrs["split_name"] == "smoke"
+        assert f.attrs["content_sha256"] == summary["content_sha256"]
+        for key in ("git_commit", "dependencies", "planner_config", "seed", "schema_version", "split_sha256", "reason_names"):
+            assert key in f.attrs, key
+        g = f["scenarios"]["000000"]
+        m = g["G"].shape[0]
+        assert g["map"].shape == (224, 224, 3) and g["map"].dtype == np.uint8
+        assert g["S"].shape == (m, m) and g["S"].dtype == bool and g["reason"].dtype == np.int8
+        assert np.all(np.abs(g["G"][:, :4]) <= 1) and g["V"].shape[1] == 2
+        S = g["S"][()]
+        assert np.array_equal(S, S.T) and not S.diagonal().any()
+    assert summary["scenarios"] == 4 and summary["feasible"] > 0
+
+
+def test_stored_map_is_the_tasks_observation(smoke_file):
+    path, _ = smoke_file
+    entry = load_split("smoke").scenarios[2]
+    with h5py.File(path, "r") as f:
+        stored = f["scenarios"]["000002"]["map"][()]
+    with closing(gym.make("CoGraspTransport-v1", scene=entry.scene, object=entry.object, table=entry.table, yaw_rad=entry.yaw,
+                          obs_mode="rgb", sim_backend="cpu", render_backend="cpu")) as env:  # fmt: skip
+        obs, _ = env.reset(seed=0)
+        seen = obs["sensor_data"]["map_camera"]["rgb"][0].cpu().numpy()
+    assert np.array_equal(stored, seen)
+
+
+def test_torch_dataset_items(smoke_file):
+    path, _ = smoke_file
+    data = ScenarioDataset(path)
+    item = data[1]
+    assert item["map"].shape == (3, 224, 224) and 0 <= item["map"].min() and item["map"].max() <= 1
+    assert item["G"].shape[0] == item["S"].shape[0] == item["handle"].shape[0]
+    train, val, test = split_by_scenario(10, seed=0)
+    assert sorted(train + val + test) == list(range(10)) and (len(train), len(val), len(test)) == (7, 2, 1)
+
+
+def test_existing_file_of_another_run_or_corrupt_is_refused(smoke_file, tmp_path):
+    path, _ = smoke_file
+    before = path.read_bytes()
+    with pytest.raises(SpecError, match="another run .*seed"):
+        generate(load_split("smoke"), path, GenerateOptions(seed=3))
+    corrupt = tmp_path / "corrupt.h5"
+    corrupt.write_bytes(b"not hdf5")
+    with pytest.raises(SpecError, match="corrupt.h5: not a readable CoGrasp-MS dataset"):
+        generate(load_split("smoke"), corrupt, GenerateOptions())
+    assert path.read_bytes() == before and corrupt.read_bytes() == b"not hdf5"
+
+
+def test_kill_minus_nine_then_resume_gives_the_same_file(smoke_file, tmp_path):
+    _, reference = smoke_file
+    out = tmp_path / "killed.h5"
+    cmd = [sys.executable, "-m", "cograsp_ms.cli", "generate", "--split", "smoke", "--out", str(out), "--workers", "2", "--json"]
+    victim = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    time.sleep(random.Random(os.getpid()).uniform(3.0, 10.0))
+    os.killpg(victim.pid, signal.SIGKILL)
+    victim.wait()
+    done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert json.loads(done.stdout.strip().splitlines()[-1])["content_sha256"] == reference["content_sha256"]
+    assert [p.name for p in tmp_path.iterdir()] == ["killed.h5"]
