@@ -1,9 +1,11 @@
 """Off-screen videos with ManiSkill's RecordEpisode, staged so nothing half-written is left.
 
 `Filming` wraps an env for the length of a `with` block: frames go to a hidden folder
-inside `video_dir`, `save()` moves the finished mp4 to `video_dir/<name>.mp4`, and leaving
-the block closes the env and removes the staging folder, so an interrupted run leaves no
-partial video behind. Without a `video_dir` it only closes the env (nothing is filmed).
+beside the target (`.<name>.mp4.recording-<pid>-XXXX/`), `save()` moves the finished mp4
+to `video_dir/<name>.mp4`, and leaving the block closes the env and removes the staging
+folder, so an interrupted run leaves no partial video behind; one killed before it could
+clean up leaves a folder the next recording of that video removes. Without a
+`video_dir` it only closes the env (nothing is filmed).
 """
 
 from __future__ import annotations
@@ -11,6 +13,8 @@ from __future__ import annotations
 import shutil
 import tempfile
 from pathlib import Path
+
+from cograsp_ms.writing import remove_stale, staging_prefix
 
 
 class Filming:
@@ -22,7 +26,8 @@ class Filming:
 
         self.target = Path(video_dir) / f"{name}.mp4"
         self.target.parent.mkdir(parents=True, exist_ok=True)
-        self.staging = Path(tempfile.mkdtemp(prefix=".recording-", dir=self.target.parent))
+        remove_stale(self.target, "recording")
+        self.staging = Path(tempfile.mkdtemp(prefix=staging_prefix(self.target, "recording"), dir=self.target.parent))
         fps = env.unwrapped.control_freq
         self.env = RecordEpisode(env, str(self.staging), save_trajectory=False, save_video=True, video_fps=fps, save_on_reset=False)
 
