@@ -16,10 +16,8 @@ from shapely import affinity
 from shapely.geometry import Point, Polygon
 
 from cograsp_ms import robot_model
-from cograsp_ms.specs import ObjectSpec, Room, SceneSpec, SpecError, load_object, load_scene
-
-TABLE_CLEARANCE = 0.05
-"""The lifted object's underside must clear every table top by this much (m)."""
+from cograsp_ms.planning.formation import transform_points
+from cograsp_ms.specs import TABLE_CLEARANCE, ObjectSpec, Room, SceneSpec, SpecError, load_object, load_scene
 
 
 def yaw_grid(count: int) -> np.ndarray:
@@ -53,18 +51,26 @@ class Scenario:
             raise SpecError(f"{self.scene.source}: --table: index {self.table} outside the scene's {n} tables")
         if not math.isfinite(self.yaw):
             raise SpecError(f"--yaw-rad: expected a finite angle, got {self.yaw}")
-        lowest = min(robot_model.CARRY_HEIGHT - h.height / 2 - self.obj.thickness for h in self.obj.handles)
-        highest = max(t.height for t in self.scene.tables)
-        if lowest < highest + TABLE_CLEARANCE:
-            raise SpecError(
-                f"{self.obj.source}: handles: carried at {robot_model.CARRY_HEIGHT} m the object's underside "
-                f"({lowest:.3f} m) does not clear the {highest:.3f} m tables of {self.scene.source} by {TABLE_CLEARANCE} m"
-            )
-        if self.object_shape().intersects(shapely.union_all(self.scene.wall_shapes)):
+        self._check_table_heights()
+        if self.object_shape().intersects(self.walls):
             raise SpecError(f"{self.obj.source}: polygon: on table {self.table} of {self.scene.source} the object overlaps a wall")
         for i, pose in enumerate(self.scene.parking):
             if not self.base_is_free(pose):
                 raise SpecError(f"{self.scene.source}: parking[{i}]: robot footprint collides with a wall, table or the object")
+
+    def _check_table_heights(self) -> None:
+        """Carried by its tallest-standing handle at the carry height, the object's
+        underside clears every table by TABLE_CLEARANCE; a table that is too tall is the
+        scene's fault (the object spec alone guarantees it clears the floor)."""
+        centre_z = max(self.obj.handle_centre_z(k) for k in range(len(self.obj.handles)))
+        underside = robot_model.CARRY_HEIGHT - centre_z
+        i = max(range(len(self.scene.tables)), key=lambda k: self.scene.tables[k].height)
+        height = self.scene.tables[i].height
+        if underside < height + TABLE_CLEARANCE:
+            raise SpecError(
+                f"{self.scene.source}: tables[{i}].height: a {height:.3f} m table is too tall for {self.obj.source}: carried at "
+                f"{robot_model.CARRY_HEIGHT} m its underside ({underside:.3f} m) must clear every table by {TABLE_CLEARANCE} m"
+            )
 
     # ------------------------------------------------------------------ poses
     @property
@@ -137,14 +143,28 @@ class Scenario:
     def base_is_free(self, base_xy_yaw, clearance: float = 0.0) -> bool:
         """The footprint, grown by `clearance`, lies in the map clear of walls, tables and
         the object on its table."""
-        foot = robot_model.footprint_polygon(base_xy_yaw)
+        return bool(self.bases_free(np.array([base_xy_yaw], dtype=float), clearance)[0])
+
+    def bases_free(self, poses: np.ndarray, clearance: float = 0.0) -> np.ndarray:
+        """`base_is_free` of many base poses (N, 3) at once: one vectorised shapely call
+        per test, so candidate generation stays fast with thousands of handles."""
+        foot = robot_model.footprint_polygon((0.0, 0.0, 0.0))
         grown = foot.buffer(clearance, join_style="mitre") if clearance > 0 else foot
-        return (
-            self.scene.bounds_shape.contains(foot)
-            and not grown.intersects(self.walls)
-            and not grown.intersects(self.tables)
-            and not grown.intersects(self.object_shape())
-        )
+        placed = [shapely.polygons(transform_points(poses, np.array(f.exterior.coords[:-1]))) for f in (foot, grown)]
+        return shapely.contains(self._bounds_prepared, placed[0]) & ~shapely.intersects(self._base_obstacles, placed[1])
+
+    @cached_property
+    def _bounds_prepared(self):
+        bounds = self.scene.bounds_shape
+        shapely.prepare(bounds)
+        return bounds
+
+    @cached_property
+    def _base_obstacles(self):
+        """Walls, tables and the object on its table, prepared for repeated queries."""
+        obstacles = shapely.union_all([self.walls, self.tables, self.object_shape()])
+        shapely.prepare(obstacles)
+        return obstacles
 
     # ------------------------------------------------------------------ raster
     @cached_property
