@@ -1,13 +1,15 @@
 """The `cograsp` command line. Every subcommand takes --json and then prints exactly one
-JSON object as its last stdout line. Bad input gets one error line and exit code 2."""
+JSON object as its last stdout line. Bad input (a spec file, an argument, an output path)
+gets one error line naming it and exit code 2, before any work starts; Ctrl-C one line
+and exit code 130."""
 
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 
 from cograsp_ms.specs import SpecError
+from cograsp_ms.writing import OutputError, check_output, json_text
 
 
 def _add_scenario_flags(parser: argparse.ArgumentParser, pair: bool = False) -> None:
@@ -22,10 +24,48 @@ def _add_scenario_flags(parser: argparse.ArgumentParser, pair: bool = False) -> 
         parser.add_argument("--pair", nargs=2, type=int, required=True, metavar=("I", "J"))
 
 
+def _add_output(parser: argparse.ArgumentParser, flag: str, folder: bool = False, **kwargs) -> None:
+    """An output path flag, recorded so `main` checks it can be written before any work."""
+    parser.add_argument(flag, **kwargs)
+    parser.set_defaults(outputs=(*(parser.get_default("outputs") or ()), (flag, folder)))
+
+
+def _check_outputs(args) -> None:
+    for flag, folder in getattr(args, "outputs", ()):
+        path = getattr(args, flag.lstrip("-").replace("-", "_"))
+        if path is not None:
+            check_output(path, flag, folder)
+
+
 def _scenario(args):
     from cograsp_ms.scenario import Scenario
 
     return Scenario.load(args.scene, args.object, args.table, yaw_index=args.yaw, yaw_rad=args.yaw_rad)
+
+
+def _scenario_and_pair(args):
+    """(scenario, candidates, i, j): --pair checked against the candidates (cheap to find)
+    before any planning or physics starts; `plan` and `execute` share this check."""
+    from cograsp_ms.candidates import grasp_candidates
+
+    scenario = _scenario(args)
+    candidates = grasp_candidates(scenario)
+    m = len(candidates)
+    for index in args.pair:
+        if not 0 <= index < m:
+            why = "the scenario has no grasp candidates" if m == 0 else f"the scenario has {m} grasp candidates"
+            raise SpecError(f"--pair: candidate index {index} out of range 0..{m - 1} ({why})")
+    return scenario, candidates, *args.pair
+
+
+def _progress(args, total: int, desc: str, unit: str):
+    """(callback(done), close) driving a progress bar on an interactive terminal, or no-ops."""
+    if args.json or not sys.stderr.isatty():
+        return None, lambda: None
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit=unit)
+    return (lambda done: bar.update(done - bar.n)), bar.close
 
 
 def _show(args) -> dict:
@@ -40,11 +80,13 @@ def _show(args) -> dict:
 def _candidates(args) -> dict:
     import time
 
-    from cograsp_ms.candidates import require_candidates
+    from cograsp_ms.candidates import grasp_candidates
 
     start = time.perf_counter()
     scenario = _scenario(args)
-    found = require_candidates(scenario)
+    progress, close = _progress(args, len(scenario.obj.handles), "candidates", "handle")
+    found = grasp_candidates(scenario, progress)
+    close()
     seconds = time.perf_counter() - start
     if args.plot:
         import matplotlib.pyplot as plt
@@ -56,31 +98,32 @@ def _candidates(args) -> dict:
         draw_candidates(ax, found)
         save_figure(fig, args.plot)
     if not args.json:
-        print(f"{len(found)} grasp candidates in {seconds:.2f} s")
+        if found:
+            print(f"{len(found)} grasp candidates in {seconds:.2f} s")
+        else:
+            print("no grasp candidate: around every handle the base collides, the gripper's way in is blocked or the arm cannot reach")
     return {"m": len(found), "candidates": [c.as_list() for c in found], "seconds": seconds}
 
 
 def _label(args) -> dict:
     from cograsp_ms.oracle import FeasibilityOracle
+    from cograsp_ms.reasons import Reason
     from cograsp_ms.writing import write_json_atomic
 
     oracle = FeasibilityOracle(_scenario(args))
     m = len(oracle.candidates)
-    bar = None
-    if not args.json and sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(total=m, desc="labelling", unit="centre")
-    labels = oracle.label_all(progress=(lambda _: bar.update(1)) if bar else None)
-    if bar:
-        bar.close()
+    progress, close = _progress(args, m, "labelling", "centre")
+    labels = oracle.label_all(progress=(lambda i: progress(i + 1)) if progress else None)
+    close()
     pairs = m * (m - 1)
     feasible = int(labels.S.sum())
-    swinging = 2 * labels.reasons.get("ok_swing", 0)
+    swinging = 2 * labels.reasons.get(Reason.OK_SWING, 0)
     if args.labels_out:
         write_json_atomic(args.labels_out, labels.to_json())
     if not args.json:
-        if feasible == 0:
+        if m == 0:
+            print("no feasible pair: the scenario has no grasp candidates")
+        elif feasible == 0:
             print(f"no feasible pair: none of the {pairs} ordered pairs of {m} candidates can carry the object to the goal")
         else:
             print(f"{feasible} of {pairs} ordered pairs feasible ({m} candidates; {swinging} need a base to swing "
@@ -90,20 +133,18 @@ def _label(args) -> dict:
 
 
 def _plan(args) -> dict:
+    scenario, candidates, i, j = _scenario_and_pair(args)
     from cograsp_ms.oracle import FeasibilityOracle
     from cograsp_ms.planning.trajectory import timed
 
-    oracle = FeasibilityOracle(_scenario(args))
-    i, j = args.pair
-    m = len(oracle.candidates)
-    if not (0 <= i < m and 0 <= j < m):
-        raise SpecError(f"--pair: candidate indices must be in 0..{m - 1}, got {i} {j}")
+    oracle = FeasibilityOracle(scenario, candidates=candidates)
     plan, reason = oracle.plan(i, j)
     if plan is None:
         if not args.json:
             print(f"pair ({i}, {j}) is infeasible: {reason}")
         return {"feasible": False, "reason": reason, "duration_s": None, "segments": 0, "min_clearance_m": None, "swings": False}
-    check = plan.verify(oracle.scenario)
+    check = plan.verify(scenario)
+    reason = reason if check.ok else check.reason  # the planner's ok / ok_swing, as `label` counts it
     trajectory = timed(plan)
     if args.trajectory_out:
         trajectory.write(args.trajectory_out)
@@ -113,23 +154,25 @@ def _plan(args) -> dict:
         from cograsp_ms.plan_view import draw_candidates, draw_scenario, draw_swept, save_figure
 
         fig, ax = plt.subplots(figsize=(8, 7))
-        draw_scenario(ax, oracle.scenario, robot_poses=[oracle.candidates[k].base_pose for k in (i, j)])
-        draw_candidates(ax, oracle.candidates, highlight=(i, j))
-        draw_swept(ax, oracle.scenario, trajectory)
+        draw_scenario(ax, scenario, robot_poses=[candidates[k].base_pose for k in (i, j)])
+        draw_candidates(ax, candidates, highlight=(i, j))
+        draw_swept(ax, scenario, trajectory)
         save_figure(fig, args.plot)
     if not args.json:
         formation = "flexible (a base swings about its handle)" if plan.swings else "rigid"
-        print(f"pair ({i}, {j}): {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance "
+        print(f"pair ({i}, {j}) {reason}: {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance "
               f"{check.min_clearance_m * 100:.1f} cm, {formation} formation")  # fmt: skip
-    return {"feasible": bool(check.ok), "reason": check.reason, "duration_s": trajectory.duration,
+    return {"feasible": bool(check.ok), "reason": reason, "duration_s": trajectory.duration,
             "segments": plan.path.segments, "min_clearance_m": check.min_clearance_m, "swings": plan.swings}  # fmt: skip
 
 
 def _execute(args) -> dict:
+    scenario, candidates, i, j = _scenario_and_pair(args)
     from cograsp_ms.execution import execute_pair
+    from cograsp_ms.oracle import FeasibilityOracle
 
-    i, j = args.pair
-    result, video = execute_pair(_scenario(args), i, j, video_dir=args.video)
+    oracle = FeasibilityOracle(scenario, candidates=candidates)
+    result, video = execute_pair(scenario, i, j, video_dir=args.video, oracle=oracle)
     if not args.json:
         print(f"pair ({i}, {j}): {result.reason}; slip {result.max_slip_m * 1000:.1f} mm, reach "
               f"{result.reach_min_m:.3f}-{result.reach_max_m:.3f} m, goal error {result.final_pos_err_m:.3f} m"
@@ -153,32 +196,32 @@ def build_parser() -> argparse.ArgumentParser:
 
     show = sub.add_parser("show", help="overview picture and map-camera image of a scenario")
     _add_scenario_flags(show)
-    show.add_argument("--out", required=True, help="PNG to write")
+    _add_output(show, "--out", required=True, help="PNG to write")
     show.set_defaults(handler=_show)
 
     cands = sub.add_parser("candidates", help="grasp candidates of a scenario (paper, Appendix A)")
     _add_scenario_flags(cands)
-    cands.add_argument("--plot", help="PNG with the scene and the candidate base positions")
+    _add_output(cands, "--plot", help="PNG with the scene and the candidate base positions")
     cands.set_defaults(handler=_candidates)
 
     label = sub.add_parser("label", help="feasibility of all ordered candidate pairs")
     _add_scenario_flags(label)
-    label.add_argument("--labels-out", help='JSON {"candidates": [...], "S": [[...]]}')
+    _add_output(label, "--labels-out", help='JSON {"candidates": [...], "S": [[...]]}')
     label.set_defaults(handler=_label)
 
     plan = sub.add_parser("plan", help="transport trajectory for one ordered pair of candidates")
     _add_scenario_flags(plan, pair=True)
-    plan.add_argument("--plot", help="PNG with the swept footprints")
-    plan.add_argument("--trajectory-out", help="JSON trajectory sampled at 50 Hz")
+    _add_output(plan, "--plot", help="PNG with the swept footprints")
+    _add_output(plan, "--trajectory-out", help="JSON trajectory sampled at 50 Hz")
     plan.set_defaults(handler=_plan)
 
     execute = sub.add_parser("execute", help="full-physics run of one planned pair")
     _add_scenario_flags(execute, pair=True)
-    execute.add_argument("--video", help="folder for the mp4 (overview camera)")
+    _add_output(execute, "--video", folder=True, help="folder for the mp4 (overview camera)")
     execute.set_defaults(handler=_execute)
 
     demo = sub.add_parser("demo", help="two robots carry a bar through the lab's 65 cm passage in full physics; writes video + summary")
-    demo.add_argument("--out", default="outputs/demo", help="folder for the video and summary.json (default: outputs/demo)")
+    _add_output(demo, "--out", folder=True, default="outputs/demo", help="folder for the video and summary.json (default: outputs/demo)")
     demo.set_defaults(handler=_demo)
 
     for command in sub.choices.values():
@@ -193,12 +236,16 @@ def main(argv=None) -> int:
         parser.print_help()
         return 0
     try:
+        _check_outputs(args)
         result = args.handler(args)
-    except SpecError as err:
+    except (SpecError, OutputError) as err:
         print(f"cograsp {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print(f"cograsp {args.command}: interrupted", file=sys.stderr)
+        return 130
     if args.json:
-        print(json.dumps(result))
+        print(json_text(result))
     return 0 if result.get("success", True) else 1
 
 
