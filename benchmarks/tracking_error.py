@@ -6,8 +6,9 @@ refinement plans with a swing; a pair is run once), and pools the executor's per
 errors against the TOPP-RA-timed plan. Prints one JSON object: for rigid carries,
 swinging carries and all, per phase (lift, carry, swing, lower) and over all phases, the
 max, p50, p95 and p99 of the object's and the bases' planar position and yaw error; each
-run's outcome and maxima; provenance.
-Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0]
+run's outcome and maxima; provenance. --open-loop runs the executor without its closed
+loop on the object (the before of closing it).
+Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0] [--open-loop]
 """
 
 import argparse
@@ -52,11 +53,12 @@ def main():
     parser.add_argument("--pairs", type=int, default=30, help="planner-feasible pairs of any kind")
     parser.add_argument("--swinging", type=int, default=10, help="further pairs planned with a swing")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--open-loop", action="store_true", help="no object feedback in the executor")
     args = parser.parse_args()
     start = time.perf_counter()
     runs, tracks = [], {"rigid": [], "swinging": []}
     for scenario, oracle, i, j, plan in sampled(args):
-        result, _ = execute_pair(scenario, i, j, oracle=oracle)
+        result, _ = execute_pair(scenario, i, j, oracle=oracle, object_feedback=not args.open_loop)
         tracks["swinging" if plan.swings else "rigid"].append(result.tracking)
         summary = {k: v for k, v in result.to_json().items() if k != "tracking_by_phase"}
         runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
@@ -73,7 +75,7 @@ def main():
         "tracking": {kind: distribution(t) for kind, t in pooled.items()},
         "runs": runs,
         "wall_seconds": round(time.perf_counter() - start, 1),
-        "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed),
+        "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed, object_feedback=not args.open_loop),
     }))  # fmt: skip
 
 

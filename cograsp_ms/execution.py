@@ -22,8 +22,9 @@ def make_env(scenario: Scenario, robot_poses, render: bool):
     )  # fmt: skip
 
 
-def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | None = None, oracle: FeasibilityOracle | None = None):
-    """(ExecutionResult, video path or None)."""
+def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | None = None, oracle: FeasibilityOracle | None = None,
+                 object_feedback: bool = True):  # fmt: skip
+    """(ExecutionResult, video path or None); `object_feedback`: the executor's closed loop on the object."""
     oracle = oracle or FeasibilityOracle(scenario)
     plan, reason = oracle.plan(i, j)
     if plan is None:
@@ -33,5 +34,5 @@ def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | Non
     env = make_env(scenario, [c.base_pose for c in pair], render=video_dir is not None)
     with Filming(env, video_dir, f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}") as film:
         film.env.reset(seed=0)
-        result = TransportExecutor(film.env, trajectory, (pair[0].handle, pair[1].handle)).run()
+        result = TransportExecutor(film.env, trajectory, (pair[0].handle, pair[1].handle), object_feedback).run()
         return result, film.save()

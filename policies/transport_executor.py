@@ -3,7 +3,8 @@
 Both robots: arm to pre-grasp with open grippers, straight approach, close the
 force-limited pads, coordinated lift to the 0.45 m carry height, carry with both bases
 tracking the TOPP-RA-timed trajectory (absolute base-pose PD targets, i.e. feed-forward
-of the timed path plus the drives' feedback) while the arms hold their posture — or,
+of the timed path plus the drives' feedback, corrected from the measured object pose by
+`ObjectFeedback` unless switched off) while the arms hold their posture — or,
 where the plan swings a base about its handle, follow IK that keeps the gripper where it
 is on the object — coordinated lowering at the goal, release, retreat. Nothing but
 friction holds the object. Every carry step is checked: slip of each handle in its
@@ -34,6 +35,10 @@ to the object changes (it swings about its handle)."""
 SWING_RATE = 1e-3
 """A carry step is a swing where some base's planned pose in the object frame changes
 faster than this (m/s, rad/s); Bezier segments of constant swing do not change it at all."""
+FEEDBACK_GAIN = 0.3
+"""Share of the object's pose error taken off the formation's correction per control step."""
+CORRECTION_LIMIT = (0.03, 0.03)
+"""Largest correction of the formation (m, rad): the bases never leave their plan by more."""
 QUANTITIES = (("object_pos", "m"), ("object_yaw", "rad"), ("base_pos", "m"), ("base_yaw", "rad"))
 """Tracked errors and their units, as named in the result's fields."""
 NAN = float("nan")
@@ -77,6 +82,32 @@ class Tracking:
     def by_phase(self) -> dict[str, dict]:
         """Steps, maxima and p99 of each phase that occurred."""
         return {p: {"steps": int(n), **self.select(self.phase == p).distribution()} for p in PHASES if (n := np.sum(self.phase == p))}
+
+
+@dataclass
+class ObjectFeedback:
+    """Closes the loop on the object while carrying (it is what must clear the walls): the
+    formation's targets are moved by one rigid correction, a turn about the planned object
+    centre and a shift, that accumulates `gain` times the object's measured pose error each
+    step and is clipped to `limit`. Both bases move together, so the closed chain through
+    the friction grasps is neither stretched nor twisted and the reach is the planned one."""
+
+    gain: float = FEEDBACK_GAIN
+    limit: tuple[float, float] = CORRECTION_LIMIT
+    correction: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (dx, dy, dyaw)
+
+    def update(self, object_error: np.ndarray) -> None:
+        c = self.correction - self.gain * np.asarray(object_error, dtype=float)
+        c[:2] *= min(1.0, self.limit[0] / max(float(np.hypot(c[0], c[1])), 1e-12))
+        c[2] = np.clip(c[2], -self.limit[1], self.limit[1])
+        self.correction = c
+
+    def apply(self, planned_object: np.ndarray, pose: np.ndarray) -> np.ndarray:
+        """`pose` (x, y, yaw) moved with the formation by the current correction."""
+        dx, dy, turn = self.correction
+        c, s = np.cos(turn), np.sin(turn)
+        rx, ry = pose[0] - planned_object[0], pose[1] - planned_object[1]
+        return np.array([planned_object[0] + c * rx - s * ry + dx, planned_object[1] + s * rx + c * ry + dy, pose[2] + turn])
 
 
 @dataclass
@@ -127,7 +158,7 @@ class TransportExecutor:
     pregrasp_offset = 0.10
     reach_s, approach_s, close_s, lift_s, lower_s, release_s = 2.0, 1.5, 1.0, 2.0, 2.0, 1.0
 
-    def __init__(self, env, trajectory: TimedTrajectory, handles: tuple[int, int]):
+    def __init__(self, env, trajectory: TimedTrajectory, handles: tuple[int, int], object_feedback: bool = True):
         self.env, self.task = env, env.unwrapped
         self.agents = self.task.agent.agents
         self.trajectory, self.handles = trajectory, handles
@@ -142,6 +173,9 @@ class TransportExecutor:
         self.arm_limits = [a.robot.get_qlimits()[0, 3:9].cpu().numpy().T for a in self.agents]
         self.reference: tuple[str, np.ndarray, list[np.ndarray]] | None = None
         """(phase, planned object pose, planned base poses) the step being taken is measured against."""
+        self.feedback = ObjectFeedback(gain=FEEDBACK_GAIN if object_feedback else 0.0)
+        self.object_error = np.zeros(3)
+        """Measured minus planned object pose after the last tracked step (dx, dy, dyaw)."""
         self._phases: list[str] = []
         self._errors: list[list[float]] = []
         self.tracking = Tracking.from_rows([], [])
@@ -175,9 +209,10 @@ class TransportExecutor:
         return info
 
     def _track(self, phase: str, planned_object, planned_bases):
-        bases = [pose_error(self._base_pose(k), planned_bases[k]) for k in range(2)]
+        self.object_error = pose_delta(self._object_pose(), planned_object)
+        bases = [pose_delta(self._base_pose(k), planned_bases[k]) for k in range(2)]
         self._phases.append(phase)
-        self._errors.append([*pose_error(self._object_pose(), planned_object), bases[0][0], bases[1][0], bases[0][1], bases[1][1]])
+        self._errors.append([*planar_error(self.object_error), *(planar_error(b)[0] for b in bases), *(planar_error(b)[1] for b in bases)])
 
     def _check(self, info):
         handles = self.task.handle_positions[:, list(self.handles)]  # (1, 2, 3), once per step
@@ -219,6 +254,14 @@ class TransportExecutor:
     def _resampled(self, t, poses) -> np.ndarray:
         """(x, y, yaw) poses of the trajectory, linearly interpolated at times t."""
         return np.stack([np.interp(t, self.trajectory.t, poses[:, d]) for d in range(3)], axis=1)
+
+    def _planned(self, t) -> tuple[np.ndarray, list[np.ndarray]]:
+        """Object poses and each base's poses of the plan at times t."""
+        tracks = [self._resampled(t, self.trajectory.robots[:, k]) for k in range(2)]
+        for k, track in enumerate(tracks):
+            # the base's yaw joint is continuous: follow the plan on the branch the base is on
+            track[:, 2] += 2 * np.pi * np.round((self.base_target[k][2] - track[0, 2]) / (2 * np.pi))
+        return self._resampled(t, self.trajectory.object), tracks
 
     def _arm_tracks(self, obj, tracks) -> list[np.ndarray | None]:
         """Per carry step, arm joints keeping each TCP fixed in the planned object frame as
@@ -262,23 +305,21 @@ class TransportExecutor:
         self._cartesian(handles, lifted, self.lift_s)
         handle_poses = [Pose.create_from_pq(self.task.handle_positions[:, h]) for h in self.handles]
         self.anchor = [(a.tcp_pose.inv() * handle_poses[k]).p[0].cpu().numpy() for k, a in enumerate(self.agents)]
-        # carry: bases follow the timed trajectory at the control rate, arms hold; each step
-        # commands (and is measured against) the plan at the step's end, when the drives
-        # have had the whole step to reach it
+        # carry: bases follow the timed trajectory at the control rate, arms hold. A step is
+        # measured against the plan at its end; it commands the plan at its middle, since
+        # the drives hold that target (with the plan's velocity) over the whole step
         t = np.arange(self.dt, plan.duration + self.dt, self.dt)
-        obj = self._resampled(t, plan.object)
-        tracks = [self._resampled(t, plan.robots[:, k]) for k in range(2)]
-        for k, track in enumerate(tracks):
-            # the base's yaw joint is continuous: follow the plan on the branch the base is on
-            track[:, 2] += 2 * np.pi * np.round((self.base_target[k][2] - track[0, 2]) / (2 * np.pi))
-        velocities = [np.gradient(track, self.dt, axis=0) for track in tracks]
-        arms = self._arm_tracks(obj, tracks)
+        obj, tracks = self._planned(t)
+        command_obj, commands = self._planned(t - self.dt / 2)
+        velocities = [np.gradient(track, self.dt, axis=0) for track in commands]
+        arms = self._arm_tracks(command_obj, commands)
         phases = self._phase_labels(obj, tracks)
         for n in range(len(t)):
-            self.base_target = [tracks[k][n] for k in range(2)]
+            self.feedback.update(self.object_error)
+            self.base_target = [self.feedback.apply(command_obj[n], commands[k][n]) for k in range(2)]
             self.base_velocity = [velocities[k][n] for k in range(2)]
             self.arm_q = [self.arm_q[k] if arms[k] is None else arms[k][n] for k in range(2)]
-            self.reference = (str(phases[n]), obj[n], self.base_target)
+            self.reference = (str(phases[n]), obj[n], [tracks[k][n] for k in range(2)])
             self._step(check_carry=True)
             if self.failure is not None:
                 break
@@ -288,7 +329,7 @@ class TransportExecutor:
         if self.failure is None:
             held = [self._handle(k) for k in range(2)]
             low = [h - np.array([0, 0, h[2] - LOWER_TCP_HEIGHT]) for h in held]
-            self.reference = ("lower", plan.object[-1], self.base_target)
+            self.reference = ("lower", plan.object[-1], [tracks[k][-1] for k in range(2)])
             self._cartesian(held, low, self.lower_s)
             self.reference = None
             self.gripper = [1.0, 1.0]
@@ -309,7 +350,7 @@ class TransportExecutor:
         return ExecutionResult(
             success=task_success and self.failure is None, reason=reason, task_success=task_success, task_fail=task_fail,
             step_failure=self.failure, max_slip_m=self.max_slip, reach_min_m=float(self.reach_min), reach_max_m=float(self.reach_max),
-            final_pos_err_m=pos_err, final_yaw_err_rad=pose_error(self._object_pose(), self.trajectory.object[-1])[1],
+            final_pos_err_m=pos_err, final_yaw_err_rad=planar_error(pose_delta(self._object_pose(), self.trajectory.object[-1]))[1],
             **self.tracking.distribution(), tracking_by_phase=self.tracking.by_phase(),
             sim_seconds=self.steps * self.dt, wall_seconds=wall_seconds, tracking=self.tracking,
         )  # fmt: skip
@@ -324,10 +365,16 @@ def task_failure(verdict: dict) -> Reason:
     return Reason.GOAL_MISSED
 
 
-def pose_error(pose, planned) -> tuple[float, float]:
-    """Planar distance and absolute wrapped yaw difference of two (x, y, yaw) poses."""
-    yaw = (pose[2] - planned[2] + np.pi) % (2 * np.pi) - np.pi
-    return float(np.hypot(pose[0] - planned[0], pose[1] - planned[1])), float(abs(yaw))
+def pose_delta(pose, planned) -> np.ndarray:
+    """(dx, dy, dyaw) of a pose from the planned one, the yaw difference wrapped to [-pi, pi)."""
+    d = np.asarray(pose, dtype=float) - np.asarray(planned, dtype=float)
+    d[2] = (d[2] + np.pi) % (2 * np.pi) - np.pi
+    return d
+
+
+def planar_error(delta) -> tuple[float, float]:
+    """Planar distance and absolute yaw difference of a pose delta."""
+    return float(np.hypot(delta[0], delta[1])), float(abs(delta[2]))
 
 
 def approach_now(agent) -> np.ndarray:

@@ -9,7 +9,8 @@ import pytest
 from cograsp_ms.execution import execute_pair, make_env
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.trajectory import TimedTrajectory
-from cograsp_ms.policies.transport_executor import ExecutionResult, Tracking, TransportExecutor
+from cograsp_ms.planning.formation import relative_pose
+from cograsp_ms.policies.transport_executor import ExecutionResult, ObjectFeedback, Tracking, TransportExecutor
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 from conftest import assert_held_only_by_friction
@@ -113,3 +114,21 @@ def test_tracking_statistics_per_phase():
     by_phase = tracking.by_phase()
     assert list(by_phase) == ["lift", "carry"] and by_phase["lift"]["steps"] == 2
     assert by_phase["lift"]["object_pos_err_max_m"] == pytest.approx(0.001)
+
+
+def test_object_feedback_moves_the_formation_rigidly_within_its_limit():
+    """The correction turns and shifts both bases together (their poses relative to each
+    other, and so the grasps, unchanged) against the object's error, up to the limit."""
+    planned_object, bases = np.array([1.0, 2.0, 0.3]), [np.array([0.5, 2.4, -0.2]), np.array([1.6, 1.7, 2.8])]
+    feedback = ObjectFeedback(gain=0.5, limit=(0.03, 0.03))
+    feedback.update(np.array([0.01, 0.0, 0.004]))
+    np.testing.assert_allclose(feedback.correction, [-0.005, 0.0, -0.002])
+    moved = [feedback.apply(planned_object, b) for b in bases]
+    np.testing.assert_allclose(relative_pose(moved[0], moved[1]), relative_pose(bases[0], bases[1]), atol=1e-12)
+    np.testing.assert_allclose(feedback.apply(planned_object, planned_object), planned_object + feedback.correction)
+    for _ in range(100):
+        feedback.update(np.array([0.05, 0.05, 0.1]))
+    assert np.hypot(*feedback.correction[:2]) == pytest.approx(0.03) and feedback.correction[2] == pytest.approx(-0.03)
+    open_loop = ObjectFeedback(gain=0.0)
+    open_loop.update(np.array([0.05, 0.05, 0.1]))
+    np.testing.assert_array_equal(open_loop.apply(planned_object, bases[0]), bases[0])
