@@ -47,6 +47,19 @@ def test_shipped_specs_load():
             loader(path.stem)
 
 
+def test_carried_outline_is_one_polygon(tmp_path):
+    """Handles stand on the panel, so panel and handles are one outline (the dense check
+    takes its exterior); a handle just 2 mm onto the panel counts."""
+    from cograsp_ms.scenario import Scenario
+
+    for path in (ASSET_DIR / "objects").glob("*.json"):
+        assert Scenario.load("train_a", path.stem, 0, 0).carried_outline.geom_type == "Polygon", path.stem
+    data = copy.deepcopy(OBJECT)
+    data["handles"][1]["position"] = [0.0, -0.3 - 0.013]  # radius 15 mm: 2 mm on the panel
+    edge = write(tmp_path, data, "edge.json")
+    assert Scenario.load("train_a", str(edge), 0, 0).carried_outline.geom_type == "Polygon"
+
+
 def test_missing_field(tmp_path):
     assert "thickness: missing field" in object_error(tmp_path, lambda d: d.pop("thickness"))
 
