@@ -12,7 +12,7 @@ import math
 import os
 import shutil
 import tempfile
-from contextlib import contextmanager
+from contextlib import contextmanager, suppress
 from functools import lru_cache
 from pathlib import Path
 
@@ -65,7 +65,8 @@ def remove_stale(target: Path, kind: str) -> None:
         if leftover.is_dir() and not leftover.is_symlink():
             shutil.rmtree(leftover, ignore_errors=True)
         else:
-            leftover.unlink(missing_ok=True)
+            with suppress(OSError):  # e.g. someone else's, in a shared folder
+                leftover.unlink(missing_ok=True)
 
 
 def staging_prefix(target: Path, kind: str) -> str:

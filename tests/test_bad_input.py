@@ -306,14 +306,19 @@ def test_no_candidate_is_a_result(result, bad, low_table, tmp_path):
 
 
 def test_plan_names_a_swinging_pair_as_label_does(capsys):
-    """`label` counts a pair that needs a swing as ok_swing; `plan` says the same (pair
-    (2, 8) of the lab bar needs one). This one plans: the pair is valid input."""
+    """The first pair of the lab bar that `label` counts as ok_swing, `plan` calls ok_swing
+    too (not ok with swings true). This one plans: the pair is valid input."""
+    from cograsp_ms.oracle import FeasibilityOracle
     from cograsp_ms.reasons import Reason
+    from cograsp_ms.scenario import Scenario
 
-    assert cli.main(["plan", *LAB, "--pair", "2", "8", "--json"]) == 0
+    oracle = FeasibilityOracle(Scenario.load("lab", "lab_bar", 0, 0))
+    pairs = ((i, j) for i in range(len(oracle.candidates)) for j in range(i + 1, len(oracle.candidates)))
+    pair = next((p for p in pairs if oracle.plan(*p)[1] == Reason.OK_SWING), None)
+    assert pair is not None, "the lab bar has no pair that needs a swing any more: pick another scenario"
+    assert cli.main(["plan", *LAB, "--pair", *map(str, pair), "--json"]) == 0
     plan = json.loads(capsys.readouterr().out.splitlines()[-1])
-    assert plan["feasible"] and plan["swings"], plan
-    assert plan["reason"] == Reason.OK_SWING.value
+    assert (plan["feasible"], plan["swings"], plan["reason"]) == (True, True, "ok_swing"), plan
 
 
 # ---------------------------------------------------------------- item 4: outputs
