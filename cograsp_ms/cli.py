@@ -224,6 +224,10 @@ def build_parser() -> argparse.ArgumentParser:
     _add_output(demo, "--out", folder=True, default="outputs/demo", help="folder for the video and summary.json (default: outputs/demo)")
     demo.set_defaults(handler=_demo)
 
+    from cograsp_ms.dataset import cli as dataset_cli
+
+    dataset_cli.add_parsers(sub, _add_output)
+
     for command in sub.choices.values():
         command.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     return parser

@@ -132,6 +132,7 @@ def test_kill_minus_nine_then_resume_gives_the_same_file(smoke_file, tmp_path):
     time.sleep(random.Random(os.getpid()).uniform(3.0, 10.0))
     os.killpg(victim.pid, signal.SIGKILL)
     victim.wait()
+    assert not out.exists() and (tmp_path / "killed.h5.partial").is_dir()  # killed mid-run
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     assert json.loads(done.stdout.strip().splitlines()[-1])["content_sha256"] == reference["content_sha256"]

@@ -41,9 +41,10 @@ class GenerateOptions:
 
 def identity(split: Split, options: GenerateOptions, count: int) -> dict:
     """What makes two runs the same run (a journal or file with other values is not resumed)."""
-    return {"format": "cograsp-ms-dataset", "schema_version": store.SCHEMA_VERSION, "split_name": split.name,
-            "split_sha256": split.sha256, "scenarios": count, "seed": options.seed, "map_size": options.map_size,
-            "planner_config": asdict(options.config), "package_version": __version__}  # fmt: skip
+    ident = {"format": "cograsp-ms-dataset", "schema_version": store.SCHEMA_VERSION, "split_name": split.name,
+             "split_sha256": split.sha256, "scenarios": count, "seed": options.seed, "map_size": options.map_size,
+             "planner_config": asdict(options.config), "package_version": __version__}  # fmt: skip
+    return json.loads(json.dumps(ident))  # as it reads back from run.json and the file (tuples become lists)
 
 
 def generate(split: Split, out: str | Path, options: GenerateOptions, progress=None) -> dict:

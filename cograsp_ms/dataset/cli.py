@@ -1,0 +1,72 @@
+"""The dataset subcommands of `cograsp`: `generate` and `dataset-info` (parsers and handlers;
+cograsp_ms/cli.py adds them beside the others)."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def add_parsers(sub, add_output) -> None:
+    generate = sub.add_parser("generate", help="dataset of a split: rendered maps, candidates and labels of every pair (HDF5)")
+    generate.add_argument("--split", required=True, help="shipped split name (train, generalization, lab, smoke) or a split .json")
+    add_output(generate, "--out", required=True, help="HDF5 file to write; a run killed before the end resumes with the same command")
+    generate.add_argument("--workers", type=_positive, default=os.cpu_count() or 1, help="labelling processes (default: the core count)")
+    generate.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
+                          help="run on Ray: a local instance, or join the cluster at ADDRESS")  # fmt: skip
+    generate.add_argument("--limit", type=_positive, default=None, help="only the first N scenarios of the split")
+    generate.add_argument("--seed", type=int, default=0)
+    generate.add_argument("--map-size", type=_positive, default=224, help="side of the map image in pixels (default 224)")
+    generate.add_argument("--overwrite", action="store_true", help="replace a file or unfinished run of other settings at --out")
+    generate.set_defaults(handler=_generate)
+
+    info = sub.add_parser("dataset-info", help="what a dataset file holds (counts, m, feasibility, reasons) and a contact sheet")
+    info.add_argument("file", help="dataset .h5")
+    add_output(info, "--plot", help="PNG contact sheet: maps with their candidates and one feasible pair")
+    info.set_defaults(handler=_dataset_info)
+
+
+def _generate(args) -> dict:
+    from cograsp_ms.dataset.generate import GenerateOptions, generate
+    from cograsp_ms.dataset.splits import load_split
+
+    split = load_split(args.split)
+    options = GenerateOptions(workers=args.workers, use_ray=args.ray is not None, ray_address=None if args.ray in (None, "local") else args.ray,
+                              limit=args.limit, seed=args.seed, map_size=args.map_size, overwrite=args.overwrite)  # fmt: skip
+    bar = None
+    if not args.json and sys.stderr.isatty():
+        from tqdm import tqdm
+
+        bar = tqdm(desc=f"generate {split.name}", unit="scenario")
+    try:
+        summary = generate(split, args.out, options, progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    if not args.json:
+        print(f"{args.out}: {summary['scenarios']} scenarios, {summary['feasible']} of {summary['pairs']} ordered pairs feasible, "
+              f"{summary['seconds']:.0f} s; content_sha256 {summary['content_sha256'][:16]}")  # fmt: skip
+    return summary
+
+
+def _dataset_info(args) -> dict:
+    from cograsp_ms.dataset.info import contact_sheet, describe
+
+    summary = describe(args.file)
+    if args.plot:
+        contact_sheet(args.file, args.plot)
+    if not args.json:
+        print(f"{args.file}: split {summary['split']}, {summary['scenarios']} scenarios, m {summary['m_min']}-{summary['m_max']} "
+              f"(median {summary['m_median']:g}), {summary['feasible_fraction']:.1%} of pairs feasible, "
+              f"{summary['scenarios_without_feasible_pair']} scenarios without a feasible pair")  # fmt: skip
+        for reason, count in sorted(summary["reasons"].items(), key=lambda kv: -kv[1]):
+            print(f"  {reason:24s} {count}")
+    return summary
