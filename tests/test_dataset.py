@@ -39,7 +39,7 @@ def test_shipped_splits_have_the_papers_sizes():
     "group, culprit",
     [
         ({"scenes": ["lab"], "objects": ["lab_bar"], "tabels": "all"}, r"groups\[0\]\.tabels: unknown field \(did you mean 'tables'\?\)"),
-        ({"scenes": ["lab"], "objects": ["lab_bar"], "tables": [3]}, r"groups\[0\]\.tables\[0\]: expected a table index in 0\.\.0"),
+        ({"scenes": ["lab"], "objects": ["lab_bar"], "tables": [3]}, r"groups\[0\]\.tables\[0\]: expected an index in 0\.\.0"),
         ({"scenes": ["nowhere"], "objects": ["lab_bar"]}, r"groups\[0\]\.scenes\[0\]: nowhere: unknown scene name"),
         ({"scenes": ["lab"], "objects": ["mine.json"]}, r"mine\.json: file not found"),
         ({"scenes": ["lab"], "objects": ["lab_bar"], "yaws": 24, "yaw_indices": [24]}, r"groups\[0\]\.yaw_indices\[0\]"),

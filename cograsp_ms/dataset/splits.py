@@ -111,24 +111,24 @@ def _tables(g: _Fields, n_tables: int) -> list[int]:
     tables = g.get("tables", "all")
     if tables == "all":
         return list(range(n_tables))
-    if not isinstance(tables, list) or not tables:
-        g.fail("tables", f'expected "all" or a list of table indices, got {tables!r}')
-    for k, t in enumerate(tables):
-        if isinstance(t, bool) or not isinstance(t, int) or not 0 <= t < n_tables:
-            g.fail(f"tables[{k}]", f"expected a table index in 0..{n_tables - 1}, got {t!r}")
-    return list(tables)
+    return _indices(g, "tables", tables, n_tables, 'expected "all" or a list of table indices')
 
 
 def _yaw_indices(g: _Fields, count: int) -> list[int]:
     indices = g.get("yaw_indices", None)
     if indices is None:
         return list(range(count))
-    if not isinstance(indices, list) or not indices:
-        g.fail("yaw_indices", f"expected a list of indices into the {count}-yaw grid, got {indices!r}")
-    for k, i in enumerate(indices):
-        if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < count:
-            g.fail(f"yaw_indices[{k}]", f"expected an index in 0..{count - 1}, got {i!r}")
-    return list(indices)
+    return _indices(g, "yaw_indices", indices, count, f"expected a list of indices into the {count}-yaw grid")
+
+
+def _indices(g: _Fields, field: str, values, count: int, expected: str) -> list[int]:
+    """A non-empty list of integers in 0..count-1, or the error naming the culprit."""
+    if not isinstance(values, list) or not values:
+        g.fail(field, f"{expected}, got {values!r}")
+    for k, value in enumerate(values):
+        if isinstance(value, bool) or not isinstance(value, int) or not 0 <= value < count:
+            g.fail(f"{field}[{k}]", f"expected an index in 0..{count - 1}, got {value!r}")
+    return list(values)
 
 
 def _split_hash(scenarios: list[SplitScenario]) -> str:
