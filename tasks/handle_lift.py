@@ -12,6 +12,7 @@ from mani_skill.utils import sapien_utils
 from mani_skill.utils.building.ground import build_ground
 from mani_skill.utils.structs.pose import Pose
 
+from cograsp_ms import robot_model
 from cograsp_ms.registration import register_task
 from cograsp_ms.robots import DingoGen3Lite
 from cograsp_ms.sim_settings import HANDLE_MATERIAL, grasp_sim_config
@@ -47,7 +48,7 @@ class HandleLiftEnv(BaseEnv):
     """Height of the handle's middle above the floor; the lift ends at the 0.45 m carry
     height. (Grasping at 0.45 and lifting to 0.55 would cross the wrist singularity
     J5 = 0, which lies near 0.53 m for a horizontal gripper.)"""
-    stand_x = 0.55
+    stand_x = robot_model.GRASP_RADIUS
     """Horizontal distance of the handle from the base centre at the grasp."""
     start_base_x = -1.0
     lift_height = 0.08

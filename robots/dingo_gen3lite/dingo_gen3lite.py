@@ -48,13 +48,13 @@ class DingoGen3Lite(BaseAgent):
         rest=Keyframe(
             pose=sapien.Pose(),
             # arm tucked over the chassis, gripper open
-            qpos=np.array([0, 0, 0, *np.deg2rad([0, 20, 140, 90, -60, 0]), 0.0525, 0.0525]),
+            qpos=np.array([0, 0, 0, *np.deg2rad([0, 20, 140, 90, -60, 0]), robot_model.GRIPPER_OPEN_TRAVEL, robot_model.GRIPPER_OPEN_TRAVEL]),
         ),
         carry=Keyframe(
             pose=sapien.Pose(),
             # TCP 0.55 m ahead of the base centre at 0.45 m, approach forward, fingers
             # closing horizontally (IK of robot_model.solve_horizontal_grasp), gripper open
-            qpos=np.array([0, 0, 0, -0.14261, -0.39309, 1.69936, 1.29025, -0.53906, -1.32838, 0.0525, 0.0525]),  # fmt: skip
+            qpos=np.array([0, 0, 0, -0.14261, -0.39309, 1.69936, 1.29025, -0.53906, -1.32838, robot_model.GRIPPER_OPEN_TRAVEL, robot_model.GRIPPER_OPEN_TRAVEL]),  # fmt: skip
         ),
     )
 
@@ -69,7 +69,7 @@ class DingoGen3Lite(BaseAgent):
     """Gen3-lite URDF efforts (K2), N*m."""
     gripper_grip_force = 20.0
     """Squeeze per finger on a 30 mm handle (N): PHYSICS_NOTES' robust choice."""
-    gripper_open = 0.0525
+    gripper_open = robot_model.GRIPPER_OPEN_TRAVEL
     """Pad travel per side when open: 105 mm opening."""
 
     @property
