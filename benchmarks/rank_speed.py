@@ -1,0 +1,83 @@
+"""Seconds to rank one scenario's candidate pairs with the CE model on one CPU core.
+
+A synthetic scenario with m candidates (default 450, the generalization split's largest)
+on 15 handles of a 24-vertex outline, and a 224 x 224 map: one `rank` call encodes the
+map, embeds every candidate in both networks, forms A and orders all unordered pairs.
+Weights do not change the cost, so the default model is untrained unless --model names a
+checkpoint. Prints one JSON object: median and p90 of the whole call, and its parts (map
+encoding alone, ranking A alone; the rest is the embedding networks), with the load
+average, since other processes on the machine slow every number down.
+Run: .venv/bin/python benchmarks/rank_speed.py [--m 450] [--repeats 30] [--model PATH] [--map-size N]
+"""
+
+import argparse
+import json
+import os
+import time
+
+import numpy as np
+import torch
+
+from cograsp_ms.ce.checkpoint import load_model
+from cograsp_ms.ce.config import CEConfig
+from cograsp_ms.ce.networks import CEModel
+from cograsp_ms.ce.ranking import rank, ranked_pairs
+from cograsp_ms.provenance import provenance
+
+TARGET_SECONDS = 0.030
+
+
+def scenario(m: int, seed: int = 0) -> tuple[torch.Tensor, ...]:
+    rng = np.random.default_rng(seed)
+    angle = np.linspace(-np.pi, np.pi, 24, endpoint=False)
+    V = 0.15 * np.stack([np.cos(angle), 0.6 * np.sin(angle)], 1)
+    handle = np.arange(m) % 15
+    grasp = V[handle * 24 // 15]
+    yaw = rng.uniform(-np.pi, np.pi, m)
+    base = grasp + 0.065 * np.stack([np.cos(yaw), np.sin(yaw)], 1)
+    G = np.concatenate([base, grasp, np.cos(yaw)[:, None], np.sin(yaw)[:, None]], 1)
+    image = torch.from_numpy(rng.integers(0, 256, (3, 224, 224), dtype=np.uint8))
+    return image, torch.tensor(V, dtype=torch.float32), torch.tensor(G, dtype=torch.float32), torch.from_numpy(handle)
+
+
+def timed(fn, repeats: int) -> np.ndarray:
+    for _ in range(3):
+        fn()
+    seconds = []
+    for _ in range(repeats):
+        start = time.perf_counter()
+        fn()
+        seconds.append(time.perf_counter() - start)
+    return np.array(seconds)
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--m", type=int, default=450)
+    parser.add_argument("--repeats", type=int, default=30)
+    parser.add_argument("--model", default=None)
+    parser.add_argument("--map-size", type=int, default=None, help="override the model's map input size (untrained model only)")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    if args.model:
+        model, _ = load_model(args.model)
+    else:
+        model = CEModel(CEConfig(**({"map_size": args.map_size} if args.map_size else {}))).eval()
+    image, V, G, handle = scenario(args.m)
+    with torch.inference_mode():
+        whole = timed(lambda: rank(model, image, V, G, handle), args.repeats)
+        encode = timed(lambda: model.map_features(image), args.repeats)
+        A = model.affinity(image, V, G, handle).numpy()
+    ordering = timed(lambda: ranked_pairs(A), args.repeats)
+    print(json.dumps({
+        "m": args.m, "threads": 1, "map_size": model.config.map_size, "map_encoder": model.config.map_encoder,
+        "seconds_median": float(np.median(whole)), "seconds_p90": float(np.percentile(whole, 90)),
+        "map_encoding_seconds_median": float(np.median(encode)), "ranking_seconds_median": float(np.median(ordering)),
+        "target_seconds": TARGET_SECONDS, "meets_target": bool(np.median(whole) <= TARGET_SECONDS),
+        "load_average_1min": os.getloadavg()[0], "cpu_count": os.cpu_count(), "model": args.model,
+        "provenance": provenance(),
+    }))  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,15 @@
+"""The Conditional Embedding (CE) model: networks, negative-sampling training, offline
+metrics, and the ranking the pair policies use.
+
+config.py     CEConfig (paper Table I), PretrainConfig
+inputs.py     per-element features and the canonical order of G
+networks.py   centre and context networks, `CEModel.affinity`
+loss.py       negative sampling and the weighted objective
+data.py       dataset scenarios in memory, the split
+train.py      `train` / `fit`, checkpoints every epoch, resume
+checkpoint.py saving and loading, `CheckpointError`
+pretrain.py   occupancy pretraining of the map encoder
+ranking.py    `rank`, `ranked_pairs`
+metrics.py    top-k, random baseline, P/R/F1, AUC, `evaluate_model`
+report.py     markdown report, ROC, affinity heat-map, training curves
+"""

@@ -1,0 +1,64 @@
+"""CE checkpoints: the weights with everything needed to trust and reuse them.
+
+A checkpoint is a `torch.save` dict of plain types and tensors (read back with
+`weights_only=True`, so loading one runs no code): format tag, configuration, weights,
+the training dataset's `content_sha256`, the split seed, metrics, provenance (package
+version, commit, dependency versions) and, in `last.pt`, the optimizer and scheduler
+state that resuming needs. Files are written atomically, so a killed run leaves the
+previous checkpoint whole. Any checkpoint that cannot be used raises `CheckpointError`,
+one message naming the file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from cograsp_ms.ce.config import CEConfig, ConfigError
+from cograsp_ms.ce.networks import CEModel
+from cograsp_ms.provenance import provenance
+from cograsp_ms.writing import atomic_output
+
+FORMAT = "cograsp-ce-checkpoint"
+VERSION = 1
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that is corrupt, not a CE checkpoint, or made by incompatible code."""
+
+
+def save_checkpoint(path: str | Path, model: CEModel, data_sha256: str, metrics: dict, **extra) -> None:
+    payload = {"format": FORMAT, "version": VERSION, "config": model.config.to_dict(), "model": model.state_dict(),
+               "data_sha256": data_sha256, "split_seed": model.config.split_seed, "metrics": metrics,
+               "provenance": provenance(), **extra}  # fmt: skip
+    with atomic_output(path) as tmp:
+        torch.save(payload, tmp)
+
+
+def read_checkpoint(path: str | Path) -> dict:
+    """The checkpoint's dict, with "config" as a CEConfig."""
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:  # torch raises many types for a damaged or foreign file
+        raise CheckpointError(f"{path}: not a readable CE checkpoint ({type(err).__name__}: {str(err)[:200]})") from None
+    if not isinstance(payload, dict) or payload.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: not a CE checkpoint (no format tag {FORMAT!r})")
+    if payload.get("version") != VERSION:
+        raise CheckpointError(f"{path}: CE checkpoint version {payload.get('version')!r}, this code reads version {VERSION}")
+    try:
+        payload["config"] = CEConfig.from_dict(payload.get("config"))
+    except (ConfigError, TypeError) as err:
+        raise CheckpointError(f"{path}: its configuration does not match this code ({err}); retrain with this version") from None
+    return payload
+
+
+def load_model(path: str | Path) -> tuple[CEModel, dict]:
+    """(model in eval mode, checkpoint dict)."""
+    payload = read_checkpoint(path)
+    model = CEModel(payload["config"], load_weights=False)
+    try:
+        model.load_state_dict(payload["model"])
+    except (RuntimeError, KeyError, TypeError, AttributeError) as err:
+        raise CheckpointError(f"{path}: its weights do not fit this code's CE model ({str(err)[:300]})") from None
+    return model.eval(), payload

@@ -1,0 +1,51 @@
+"""Scenarios of a dataset file, held in memory the way training and evaluation read them.
+
+A scenario is a dict as `ScenarioDataset` gives it (map, V, G, handle, S), with the map
+kept as uint8 (the file's own values: a quarter of the float memory) and `prepared`
+holding what the model reads in canonical order (inputs.py), computed once per scenario.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from cograsp_ms.ce.config import CEConfig
+from cograsp_ms.ce.inputs import prepare
+from cograsp_ms.dataset.store import read_attrs
+from cograsp_ms.dataset.torch_data import ScenarioDataset, split_by_scenario
+
+SPLITS = ("train", "val", "test", "all")
+
+
+def dataset_sha256(path: str | Path) -> str:
+    """The file's `content_sha256` attribute (a SpecError if it is not a dataset)."""
+    return str(read_attrs(Path(path))["content_sha256"])
+
+
+def split_indices(count: int, config: CEConfig) -> dict[str, list[int]]:
+    train, val, test = split_by_scenario(count, config.split_seed, config.split_fractions)
+    return {"train": train, "val": val, "test": test, "all": list(range(count))}
+
+
+def load_scenarios(path: str | Path, indices) -> list[dict]:
+    dataset = ScenarioDataset(path, indices)
+    out = []
+    for k in range(len(dataset)):
+        item = dataset[k]
+        item["map"] = (item["map"] * 255).round().to(torch.uint8)
+        del item["reason"]
+        out.append(with_prepared(item))
+    return out
+
+
+def with_prepared(scenario: dict) -> dict:
+    """The scenario with `prepared`: vertex features, candidate features, S and handles in
+    canonical order, as numpy where the sampler reads them."""
+    vf, gf, order = prepare(scenario["V"], scenario["G"], scenario["handle"])
+    order = order.numpy()
+    S = np.asarray(scenario["S"], dtype=bool)[order][:, order]
+    handle = np.asarray(scenario["handle"])[order]
+    return {**scenario, "prepared": {"vf": vf, "gf": gf, "S": S, "handle": handle}}

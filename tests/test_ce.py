@@ -1,0 +1,326 @@
+"""The CE model: objective, metrics, shapes, permutation equivariance, learning on a
+separable toy set, reproducibility, resume, checkpoints, and one pass over a real smoke
+dataset (train, evaluate, pretrain). Tiny widths and 32-px maps keep it fast."""
+
+import itertools
+import json
+from math import comb
+
+import numpy as np
+import pytest
+import torch
+import torchvision
+
+from cograsp_ms.ce.checkpoint import CheckpointError, load_model, read_checkpoint
+from cograsp_ms.ce.config import CEConfig, ConfigError
+from cograsp_ms.ce.data import with_prepared
+from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
+from cograsp_ms.ce.metrics import auc_roc, best_f1_threshold, classification, evaluate_model, random_topk
+from cograsp_ms.ce.networks import CEModel
+from cograsp_ms.ce.ranking import rank, ranked_pairs
+from cograsp_ms.ce.train import fit, train
+
+TINY = dict(embed_dim=8, element_hidden=8, element_dim=8, set_hidden=8, map_dim=8, candidate_dim=8, context_hidden=8,
+            head_hidden=16, head_layers=1, map_size=32, threads=1)  # fmt: skip
+SHA = "0" * 64
+
+
+def random_scenario(m: int, seed: int, handles: int = 5) -> dict:
+    """Candidates scattered around an object, S random and symmetric."""
+    rng = np.random.default_rng(seed)
+    handle = torch.from_numpy(rng.integers(0, handles, m))
+    grasp = rng.uniform(-0.2, 0.2, (handles, 2))[handle.numpy()]
+    angle = rng.uniform(-np.pi, np.pi, m)
+    base = grasp + 0.1 * np.stack([np.cos(angle), np.sin(angle)], 1)
+    G = np.concatenate([base, grasp, np.cos(angle)[:, None], np.sin(angle)[:, None]], 1)
+    S = rng.random((m, m)) < 0.2
+    S = (S | S.T) & (handle[:, None] != handle[None, :]).numpy()
+    return {"map": torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed)), "V": torch.tensor([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]),
+            "G": torch.tensor(G, dtype=torch.float32), "handle": handle, "S": torch.from_numpy(S)}  # fmt: skip
+
+
+def toy_scenario(seed: int, m: int = 12) -> tuple[dict, tuple[int, int]]:
+    """Separable: a square object with a handle per corner, candidates facing away from
+    it, and exactly one feasible pair, the two candidates whose base yaw is 0."""
+    rng = np.random.default_rng(seed)
+    corners = rng.uniform(-0.5, 0.5, 2) + 0.1 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+    handle = np.arange(m) % 4
+    yaw = rng.uniform(0.6 * np.pi, 1.4 * np.pi, m)
+    first = 2 * int(rng.integers(m // 2))
+    pair = (first, first + 1)
+    yaw[list(pair)] = 0.0
+    base = corners[handle] - 0.12 * np.stack([np.cos(yaw), np.sin(yaw)], 1)
+    G = np.concatenate([base, corners[handle], np.cos(yaw)[:, None], np.sin(yaw)[:, None]], 1)
+    S = np.zeros((m, m), bool)
+    S[pair], S[pair[::-1]] = True, True
+    scenario = {"map": torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed)), "V": torch.tensor(corners, dtype=torch.float32),
+                "G": torch.tensor(G, dtype=torch.float32), "handle": torch.from_numpy(handle), "S": torch.from_numpy(S)}  # fmt: skip
+    return with_prepared(scenario), pair
+
+
+@pytest.fixture(scope="module", autouse=True)
+def one_thread():
+    """One torch thread, as training runs set for themselves: two threads on a busy
+    two-core machine make every small forward pass ten times slower."""
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(threads)
+
+
+def weights(path) -> dict:
+    return read_checkpoint(path)["model"]
+
+
+def same_weights(a: dict, b: dict) -> bool:
+    return a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+# ---------------------------------------------------------------- configuration
+def test_config_round_trip_is_strict():
+    config = CEConfig(**TINY)
+    assert CEConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+    assert CEConfig().embed_dim == 44 and CEConfig().tau == 0.0615 and CEConfig().batch_size == 37
+    with pytest.raises(ConfigError, match="unknown fields \\['dropout'\\]"):
+        CEConfig.from_dict({**config.to_dict(), "dropout": 0.1})
+    with pytest.raises(ConfigError, match="missing fields \\['tau'\\]"):
+        CEConfig.from_dict({k: v for k, v in config.to_dict().items() if k != "tau"})
+    with pytest.raises(ConfigError, match="map_encoder"):
+        CEConfig(map_encoder="imagenet")
+
+
+# ---------------------------------------------------------------- objective
+def test_contexts_hold_every_partner_and_uniform_negatives():
+    s = random_scenario(40, seed=1)
+    S, handle = s["S"].numpy(), s["handle"].numpy()
+    K = context_size(S, 1.1)
+    assert K == int(np.ceil(1.1 * S.sum(1).max() - 1e-9))
+    ten = np.zeros((12, 12), bool)
+    ten[0, 1:11] = True
+    assert context_size(ten, 1.1) == 11  # 1.1 * 10 is 11.000000000000002 in floats, and K is 11, not 12
+    centres = np.flatnonzero(S.any(1))
+    index, positive, lengths = sample_contexts(S, handle, centres, K, np.random.default_rng(0))
+    for b, i in enumerate(centres):
+        row = index[b, : lengths[b]].numpy()
+        assert len(row) == K and len(set(row)) == K and list(row) == sorted(row)
+        assert set(np.flatnonzero(S[i])) <= set(row) and i not in row and not (handle[row] == handle[i]).any()
+        assert positive[b, : lengths[b]].numpy().tolist() == S[i, row].tolist()
+    again = sample_contexts(S, handle, centres, K, np.random.default_rng(0))
+    assert torch.equal(again[0], index)
+
+
+def test_loss_is_the_papers_weighted_objective():
+    scores = torch.tensor([[0.5, -0.2, 0.1, 0.0], [0.3, 0.9, -0.4, 0.7]], dtype=torch.float64)
+    positive = torch.tensor([[True, False, False, False], [True, True, False, False]])
+    lengths = torch.tensor([3, 4])
+    tau = 0.0615
+    p = torch.sigmoid(scores / tau)
+    first = torch.log(p[0, 0]) + (1 / 2) * (torch.log(1 - p[0, 1]) + torch.log(1 - p[0, 2]))
+    second = torch.log(p[1, 0]) + torch.log(p[1, 1]) + (2 / 2) * (torch.log(1 - p[1, 2]) + torch.log(1 - p[1, 3]))
+    assert torch.allclose(negative_sampling_loss(scores, positive, lengths, tau), -(first + second) / 2, atol=1e-5)
+    empty = negative_sampling_loss(scores[:1], torch.zeros(1, 4, dtype=torch.bool), lengths[:1], tau)
+    assert empty.item() == 0.0
+
+
+# ---------------------------------------------------------------- metrics
+def test_random_baseline_is_the_exact_expectation():
+    s = random_scenario(9, seed=2, handles=3)
+    S, handle = s["S"].numpy(), s["handle"].numpy()
+    pairs = [(i, j) for i, j in itertools.combinations(range(9), 2) if handle[i] != handle[j]]
+    for k in (1, 3, 5):
+        draws = list(itertools.combinations(pairs, k))
+        brute = np.mean([any(S[i, j] for i, j in d) for d in draws])
+        n, f = len(pairs), sum(S[i, j] for i, j in pairs)
+        assert random_topk(S, handle, (k,))[k] == pytest.approx(brute) == pytest.approx(1 - comb(n - f, k) / comb(n, k))
+
+
+def test_auc_threshold_and_classification_against_brute_force():
+    rng = np.random.default_rng(3)
+    p = np.round(rng.random(60), 1)  # ties on purpose
+    y = rng.random(60) < 0.4
+    pairs = [(a, b) for a in p[y] for b in p[~y]]
+    assert auc_roc(p, y) == pytest.approx(np.mean([1.0 if a > b else 0.5 if a == b else 0.0 for a, b in pairs]))
+    f1 = {t: classification(p, y, t)["f1"] for t in np.unique(p)}
+    assert classification(p, y, best_f1_threshold(p, y))["f1"] == pytest.approx(max(f1.values()))
+    c = classification(p, y, 0.5)
+    assert c["accuracy"] == pytest.approx(np.mean((p >= 0.5) == y))
+
+
+def test_ranked_pairs_are_distinct_oriented_and_skip_same_handle():
+    A = np.array([[-np.inf, 0.9, 0.5], [-0.5, -np.inf, -np.inf], [0.6, -np.inf, -np.inf]])  # 1 and 2 share a handle
+    assert ranked_pairs(A) == [(2, 0), (0, 1)]  # by the mean: 0.55 for {0, 2}, 0.2 for {0, 1}
+    assert ranked_pairs(A, score="max") == [(0, 1), (2, 0)]
+    assert ranked_pairs(A, k=1) == [(2, 0)]
+
+
+# ---------------------------------------------------------------- networks
+@pytest.mark.parametrize("m", [2, 3, 37, 500])
+def test_affinity_shapes(m):
+    model = CEModel(CEConfig(**TINY)).eval()
+    s = random_scenario(m, seed=m, handles=min(m, 5))
+    A = model.affinity(s["map"], s["V"], s["G"], s["handle"])
+    same = s["handle"][:, None] == s["handle"][None, :]
+    assert A.shape == (m, m) and torch.isneginf(A[same]).all() and torch.isfinite(A[~same]).all()
+    assert (A[~same].abs() <= 1 + 1e-5).all()  # unit embeddings
+
+
+def test_permuting_candidates_permutes_the_affinity():
+    torch.manual_seed(0)
+    model = CEModel(CEConfig(map_size=64)).eval()  # the real widths
+    s = random_scenario(60, seed=4)
+    perm = torch.from_numpy(np.random.default_rng(5).permutation(60))
+    A = model.affinity(s["map"], s["V"], s["G"], s["handle"])
+    B = model.affinity(s["map"], s["V"], s["G"][perm], s["handle"][perm])
+    expected = A[perm][:, perm]
+    finite = torch.isfinite(expected)
+    assert torch.equal(torch.isfinite(B), finite) and torch.allclose(B[finite], expected[finite], atol=1e-6)
+
+
+def test_padded_sequences_give_the_outputs_of_the_unpadded_ones():
+    from cograsp_ms.ce.networks import bigru
+
+    torch.manual_seed(0)
+    gru = torch.nn.GRU(3, 4, batch_first=True, bidirectional=True)
+    x = torch.randn(2, 6, 3)
+    out = bigru(gru, x, torch.tensor([6, 4]))
+    assert torch.allclose(out[1, :4], gru(x[1:, :4])[0][0], atol=1e-6) and (out[1, 4:] == 0).all()
+    assert torch.allclose(out[0], gru(x[:1])[0][0], atol=1e-6)
+
+
+# ---------------------------------------------------------------- learning
+@pytest.fixture(scope="module")
+def toy_run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("toy")
+    config = CEConfig(**TINY, epochs=6, lr=1e-2)
+    summary = fit([toy_scenario(s)[0] for s in range(16)], [toy_scenario(s)[0] for s in range(100, 104)], out, config, SHA)
+    return out, summary
+
+
+def test_loss_falls(toy_run):
+    out, summary = toy_run
+    rows = [line.split(",") for line in (out / "metrics.csv").read_text().splitlines()[1:]]
+    train_loss, val_loss = [float(r[1]) for r in rows], [float(r[2]) for r in rows]
+    assert len(rows) == 6 and train_loss[-1] < 0.2 * train_loss[0] and val_loss[-1] < 0.2 * val_loss[0]
+    assert summary["best_val_loss"] == min(val_loss)
+    assert {"model.pt", "last.pt", "metrics.csv", "curves.png", "run.json"} <= {p.name for p in out.iterdir()}
+
+
+def test_frozen_backbone_stays_as_initialised(toy_run):
+    out, _ = toy_run
+    checkpoint = read_checkpoint(out / "model.pt")
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(checkpoint["config"].seed)
+        fresh = CEModel(checkpoint["config"]).state_dict()
+    backbone = [k for k in fresh if k.startswith("backbone.")]
+    assert backbone and all(torch.equal(fresh[k], checkpoint["model"][k]) for k in backbone)
+    assert not all(torch.equal(fresh[k], checkpoint["model"][k]) for k in fresh if k.startswith("context."))
+
+
+def test_scratch_encoder_and_sampled_contexts_train(tmp_path):
+    scenarios = [toy_scenario(s)[0] for s in range(3)]
+    config = CEConfig(**TINY, epochs=1, map_encoder="scratch", context_set="sampled")
+    fit(scenarios[:2], scenarios[2:], tmp_path, config, SHA)
+    trained = weights(tmp_path / "model.pt")
+    with torch.random.fork_rng(devices=[]):
+        torch.manual_seed(config.seed)
+        fresh = CEModel(config).state_dict()
+    assert not torch.equal(fresh["backbone.conv1.weight"], trained["backbone.conv1.weight"])
+
+
+def test_trained_model_ranks_the_positive_pair_first(toy_run):
+    out, _ = toy_run
+    model, checkpoint = load_model(out / "model.pt")
+    assert 0 < checkpoint["threshold"] < 1
+    held_out = [toy_scenario(s) for s in range(200, 220)]
+    first = [tuple(sorted(rank(model, s["map"], s["V"], s["G"], s["handle"], k=1)[0])) for s, _ in held_out]
+    assert np.mean([f == pair for f, (_, pair) in zip(first, held_out)]) >= 0.9
+
+
+class Interrupt(Exception):
+    pass
+
+
+def test_same_seed_same_weights_and_resume_after_interruption(tmp_path):
+    scenarios = [toy_scenario(s)[0] for s in range(4)]
+    config = CEConfig(**TINY, epochs=3, lr=1e-2, seed=7)
+    fit(scenarios[:3], scenarios[3:], tmp_path / "a", config, SHA)
+    fit(scenarios[:3], scenarios[3:], tmp_path / "b", config, SHA)
+    assert same_weights(weights(tmp_path / "a" / "last.pt"), weights(tmp_path / "b" / "last.pt"))
+    assert same_weights(weights(tmp_path / "a" / "model.pt"), weights(tmp_path / "b" / "model.pt"))
+
+    def stop_in_second_epoch(epoch, done, total):
+        if epoch == 1 and done == 2:
+            raise Interrupt
+
+    with pytest.raises(Interrupt):
+        fit(scenarios[:3], scenarios[3:], tmp_path / "c", config, SHA, progress=stop_in_second_epoch)
+    assert read_checkpoint(tmp_path / "c" / "last.pt")["metrics"]["epochs_done"] == 1
+    summary = fit(scenarios[:3], scenarios[3:], tmp_path / "c", config, SHA)
+    assert summary["epochs"] == 3
+    assert same_weights(weights(tmp_path / "a" / "last.pt"), weights(tmp_path / "c" / "last.pt"))
+    assert same_weights(weights(tmp_path / "a" / "model.pt"), weights(tmp_path / "c" / "model.pt"))
+
+    fit(scenarios[:3], scenarios[3:], tmp_path / "d", CEConfig(**TINY, epochs=1, lr=1e-2, seed=8), SHA)
+    assert not same_weights(weights(tmp_path / "a" / "model.pt"), weights(tmp_path / "d" / "model.pt"))
+    with pytest.raises(CheckpointError, match="another configuration"):
+        fit(scenarios[:3], scenarios[3:], tmp_path / "d", config, SHA)
+
+
+def test_unusable_checkpoints_raise_one_clear_error(tmp_path, toy_run):
+    good = torch.load(toy_run[0] / "model.pt", weights_only=True)
+    cases = {"garbage.pt": b"not a checkpoint", "truncated.pt": (toy_run[0] / "model.pt").read_bytes()[:5000]}
+    for name, data in cases.items():
+        (tmp_path / name).write_bytes(data)
+    torch.save({"weights": torch.zeros(3)}, tmp_path / "foreign.pt")
+    torch.save({**good, "config": {**good["config"], "dropout": 0.1}}, tmp_path / "newer.pt")
+    torch.save({**good, "model": {k: v for k, v in good["model"].items() if "context" not in k}}, tmp_path / "partial.pt")
+    for name in ("garbage.pt", "truncated.pt", "foreign.pt", "newer.pt", "partial.pt"):
+        with pytest.raises(CheckpointError, match=name):
+            load_model(tmp_path / name)
+    assert issubclass(CheckpointError, ValueError)
+
+
+# ---------------------------------------------------------------- a real dataset
+@pytest.fixture(scope="module")
+def smoke_file(tmp_path_factory):
+    from cograsp_ms.dataset.generate import GenerateOptions, generate
+    from cograsp_ms.dataset.splits import load_split
+
+    path = tmp_path_factory.mktemp("smoke") / "smoke.h5"
+    generate(load_split("smoke"), path, GenerateOptions(workers=1))
+    return path
+
+
+def test_train_and_evaluate_on_a_smoke_dataset(smoke_file, tmp_path):
+    import h5py
+
+    config = CEConfig(**TINY, epochs=2, split_seed=3)  # seed 3: validation holds scenario 0, which has feasible pairs
+    summary = train(smoke_file, tmp_path / "run", config)
+    assert summary["epochs"] == 2 and np.isfinite(summary["best_val_loss"]) and summary["seconds"] > 0
+    run = json.loads((tmp_path / "run" / "run.json").read_text())
+    with h5py.File(smoke_file, "r") as f:
+        assert run["data_sha256"] == f.attrs["content_sha256"]
+    assert run["split_seed"] == 3 and run["split_sizes"] == {"train": 3, "val": 1, "test": 0}
+    assert run["provenance"]["version"] and "torch" in run["provenance"]["dependencies"]
+    results = evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="all", out_dir=tmp_path / "report")
+    keys = {"top1", "top3", "top5", "random_top1", "random_top3", "random_top5", "accuracy", "precision", "recall", "f1", "auc", "threshold"}
+    assert keys <= results.keys() and results["scenarios"] == 4 and results["topk_scenarios"] == 2 and results["scenarios_without_feasible"] == 2
+    assert 0 <= results["random_top1"] <= results["random_top3"] <= results["random_top5"] <= 1
+    assert "Table II" in (tmp_path / "report" / "report.md").read_text()
+    assert (tmp_path / "report" / "roc.png").stat().st_size > 0 and (tmp_path / "report" / "affinity.png").stat().st_size > 0
+    with pytest.raises(ValueError, match="--split"):
+        evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="validation")
+
+
+def test_pretrained_map_encoder_loads_into_torchvision_and_the_ce_model(smoke_file, tmp_path):
+    from cograsp_ms.ce.config import PretrainConfig
+    from cograsp_ms.ce.pretrain import pretrain
+
+    summary = pretrain(smoke_file, tmp_path / "encoder.pt", PretrainConfig(epochs=1, batch_size=2, map_size=64, raster_size=16, split_seed=3, threads=1))
+    assert summary["train_scenarios"] == 3 and set(summary["val_iou"]) == {"walls", "tables", "object"}
+    state = torch.load(tmp_path / "encoder.pt", weights_only=True)
+    torchvision.models.resnet18(weights=None).load_state_dict(state)
+    model = CEModel(CEConfig(**{**TINY, "map_size": 64}, map_encoder_weights=str(tmp_path / "encoder.pt")))
+    assert torch.equal(model.backbone.conv1.weight, state["conv1.weight"]) and not model.backbone.conv1.weight.requires_grad
+    with pytest.raises(ValueError, match="--map-encoder-weights"):
+        CEModel(CEConfig(**TINY, map_encoder_weights=str(tmp_path / "encoder.pt.json")))
