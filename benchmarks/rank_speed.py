@@ -5,8 +5,9 @@ on 15 handles of a 24-vertex outline, and a 224 x 224 map: one `rank` call encod
 map, embeds every candidate in both networks, forms A and orders all unordered pairs.
 Weights do not change the cost, so the default model is untrained unless --model names a
 checkpoint. Prints one JSON object: median and p90 of the whole call, and its parts (map
-encoding alone, ranking A alone; the rest is the embedding networks), with the load
-average, since other processes on the machine slow every number down.
+encoding alone, ranking A alone; the rest is the embedding networks), the whole call
+with only the best 5 pairs returned, the process's CPU time beside the wall time, and the
+load average, since other processes on the machine slow every wall-clock number down.
 Run: .venv/bin/python benchmarks/rank_speed.py [--m 450] [--repeats 30] [--model PATH] [--map-size N]
 """
 
@@ -40,15 +41,18 @@ def scenario(m: int, seed: int = 0) -> tuple[torch.Tensor, ...]:
     return image, torch.tensor(V, dtype=torch.float32), torch.tensor(G, dtype=torch.float32), torch.from_numpy(handle)
 
 
-def timed(fn, repeats: int) -> np.ndarray:
+def timed(fn, repeats: int) -> tuple[np.ndarray, np.ndarray]:
+    """(wall seconds, CPU seconds of this process) per call: on a busy machine the wall time
+    includes waiting for a core, the CPU time is close to what an idle core would take."""
     for _ in range(3):
         fn()
-    seconds = []
+    wall, cpu = [], []
     for _ in range(repeats):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         fn()
-        seconds.append(time.perf_counter() - start)
-    return np.array(seconds)
+        wall.append(time.perf_counter() - start)
+        cpu.append(time.process_time() - start_cpu)
+    return np.array(wall), np.array(cpu)
 
 
 def main():
@@ -65,15 +69,18 @@ def main():
         model = CEModel(CEConfig(**({"map_size": args.map_size} if args.map_size else {}))).eval()
     image, V, G, handle = scenario(args.m)
     with torch.inference_mode():
-        whole = timed(lambda: rank(model, image, V, G, handle), args.repeats)
-        encode = timed(lambda: model.map_features(image), args.repeats)
+        whole, whole_cpu = timed(lambda: rank(model, image, V, G, handle), args.repeats)
+        top5, _ = timed(lambda: rank(model, image, V, G, handle, k=5), args.repeats)
+        encode, encode_cpu = timed(lambda: model.map_features(image), args.repeats)
         A = model.affinity(image, V, G, handle).numpy()
-    ordering = timed(lambda: ranked_pairs(A), args.repeats)
+    ordering, ordering_cpu = timed(lambda: ranked_pairs(A), args.repeats)
+    median = lambda x: float(np.median(x))  # noqa: E731
     print(json.dumps({
         "m": args.m, "threads": 1, "map_size": model.config.map_size, "map_encoder": model.config.map_encoder,
-        "seconds_median": float(np.median(whole)), "seconds_p90": float(np.percentile(whole, 90)),
-        "map_encoding_seconds_median": float(np.median(encode)), "ranking_seconds_median": float(np.median(ordering)),
-        "target_seconds": TARGET_SECONDS, "meets_target": bool(np.median(whole) <= TARGET_SECONDS),
+        "seconds_median": median(whole), "seconds_p90": float(np.percentile(whole, 90)), "cpu_seconds_median": median(whole_cpu),
+        "top5_seconds_median": median(top5), "map_encoding_seconds_median": median(encode), "map_encoding_cpu_seconds_median": median(encode_cpu),
+        "ranking_seconds_median": median(ordering), "ranking_cpu_seconds_median": median(ordering_cpu),
+        "target_seconds": TARGET_SECONDS, "meets_target": bool(median(whole) <= TARGET_SECONDS),
         "load_average_1min": os.getloadavg()[0], "cpu_count": os.cpu_count(), "model": args.model,
         "provenance": provenance(),
     }))  # fmt: skip
