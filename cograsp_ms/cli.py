@@ -8,8 +8,9 @@ from __future__ import annotations
 import argparse
 import sys
 
+from cograsp_ms.errors import InputError
 from cograsp_ms.specs import SpecError
-from cograsp_ms.writing import OutputError, check_output, json_text
+from cograsp_ms.writing import check_output, json_text
 
 
 def _add_scenario_flags(parser: argparse.ArgumentParser, pair: bool = False) -> None:
@@ -224,9 +225,11 @@ def build_parser() -> argparse.ArgumentParser:
     _add_output(demo, "--out", folder=True, default="outputs/demo", help="folder for the video and summary.json (default: outputs/demo)")
     demo.set_defaults(handler=_demo)
 
+    from cograsp_ms.ce import cli as ce_cli
     from cograsp_ms.dataset import cli as dataset_cli
 
     dataset_cli.add_parsers(sub, _add_output)
+    ce_cli.add_parsers(sub, _add_output)
 
     for command in sub.choices.values():
         command.add_argument("--json", action="store_true", help="print one JSON object as the last line")
@@ -242,7 +245,7 @@ def main(argv=None) -> int:
     try:
         _check_outputs(args)
         result = args.handler(args)
-    except (SpecError, OutputError) as err:
+    except InputError as err:
         print(f"cograsp {args.command}: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

@@ -18,6 +18,7 @@ import shapely
 from shapely.geometry import Point, Polygon
 
 from cograsp_ms import robot_model
+from cograsp_ms.errors import InputError
 from cograsp_ms.paths import ASSET_DIR
 
 HANDLE_BOUNDARY_TOLERANCE = 0.03
@@ -51,7 +52,7 @@ PASSAGE_FIELDS = ("id", "polygon")
 TABLE_FIELDS = ("centre", "yaw", "size", "height")
 
 
-class SpecError(ValueError):
+class SpecError(InputError):
     """A spec file is malformed; the message names the file and the field."""
 
 

@@ -16,8 +16,10 @@ from contextlib import contextmanager, suppress
 from functools import lru_cache
 from pathlib import Path
 
+from cograsp_ms.errors import InputError
 
-class OutputError(ValueError):
+
+class OutputError(InputError):
     """An output path cannot be written; the message names the argument and the path."""
 
 

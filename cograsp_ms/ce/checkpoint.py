@@ -17,6 +17,7 @@ import torch
 
 from cograsp_ms.ce.config import CEConfig, ConfigError
 from cograsp_ms.ce.networks import CEModel
+from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import provenance
 from cograsp_ms.writing import atomic_output
 
@@ -24,7 +25,7 @@ FORMAT = "cograsp-ce-checkpoint"
 VERSION = 1
 
 
-class CheckpointError(ValueError):
+class CheckpointError(InputError):
     """A checkpoint that is corrupt, not a CE checkpoint, or made by incompatible code."""
 
 

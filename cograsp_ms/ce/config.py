@@ -10,11 +10,13 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
 
+from cograsp_ms.errors import InputError
+
 MAP_ENCODERS = ("frozen", "scratch")
 CONTEXT_SETS = ("all", "sampled")
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """A configuration dict or value that the code cannot use."""
 
 

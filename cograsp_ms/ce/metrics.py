@@ -24,6 +24,7 @@ from cograsp_ms.ce.data import SPLITS, dataset_sha256, load_scenarios, split_ind
 from cograsp_ms.ce.loss import eligible
 from cograsp_ms.ce.ranking import pair_scores, ranked_pairs
 from cograsp_ms.dataset.torch_data import ScenarioDataset
+from cograsp_ms.errors import InputError
 
 KS = (1, 3, 5)
 
@@ -135,11 +136,11 @@ def evaluate_model(data_path: str | Path, model_path: str | Path, split: str = "
     are the checkpoint's own split of its training dataset; any other dataset (e.g. the
     generalization split) is evaluated whole, with split "all"."""
     if split not in SPLITS:
-        raise ValueError(f"--split: expected one of {SPLITS}, got {split!r}")
+        raise InputError(f"--split: expected one of {SPLITS}, got {split!r}")
     model, checkpoint = load_model(model_path)
     sha = dataset_sha256(data_path)
     if split != "all" and sha != checkpoint["data_sha256"]:
-        raise ValueError(f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {split} split "
+        raise InputError(f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {split} split "
                          "of that training; evaluate it whole with --split all")  # fmt: skip
     if checkpoint.get("threshold") is None:
         raise CheckpointError(f"{model_path}: a checkpoint of an unfinished run (no validation threshold); rerun its training command to finish it")

@@ -22,6 +22,7 @@ from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
 from cograsp_ms.ce.config import CEConfig
 from cograsp_ms.ce.inputs import G_FEATURES, V_FEATURES, prepare
+from cograsp_ms.errors import InputError
 
 BACKBONE_FEATURES = 512
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
@@ -124,7 +125,7 @@ def resnet18_backbone(c: CEConfig, load_weights: bool = True) -> nn.Module:
         try:
             net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
         except Exception as err:  # torch raises many types for a damaged or foreign file
-            raise ValueError(f"--map-encoder-weights {path}: not a torchvision ResNet18 state dict ({type(err).__name__}: {str(err)[:200]})") from None
+            raise InputError(f"--map-encoder-weights {path}: not a torchvision ResNet18 state dict ({type(err).__name__}: {str(err)[:200]})") from None
     net.fc = nn.Identity()
     if frozen:
         net.requires_grad_(False)

@@ -36,6 +36,7 @@ from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_cont
 from cograsp_ms.ce.metrics import scenario_metrics
 from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.dataset.torch_data import ScenarioDataset
+from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import file_sha256, provenance
 from cograsp_ms.writing import write_json_atomic, write_text_atomic
 
@@ -155,7 +156,7 @@ class _Run:
         start = time.perf_counter()
         for name, scenarios in (("training", self.train_set), ("validation", self.val_set)):
             if not any(s["prepared"]["S"].any() for s in scenarios):
-                raise ValueError(f"the {name} split has no scenario with a feasible pair: nothing to {'learn' if name == 'training' else 'select the checkpoint'} from")
+                raise InputError(f"{self.info.get('data', 'the data')}: the {name} split has no scenario with a feasible pair: nothing to {'learn' if name == 'training' else 'select the checkpoint'} from")
         self.out.mkdir(parents=True, exist_ok=True)
         for epoch in range(len(self.history), self.config.epochs):
             began = time.perf_counter()
@@ -198,7 +199,7 @@ class _Run:
     def _finish(self) -> dict:
         """Best weights back in, the F1 threshold and metrics on validation into model.pt."""
         if self.best["epoch"] is None:
-            raise ValueError("the validation loss was never finite: no checkpoint to keep (lower the learning rate?)")
+            raise InputError("the validation loss was never finite: no checkpoint to keep (lower the learning rate?)")
         best = read_checkpoint(self.out / "model.pt")
         self.model.load_state_dict(best["model"])
         validation, _ = scenario_metrics(self.model.eval(), self.val_set)

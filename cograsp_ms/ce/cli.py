@@ -1,0 +1,76 @@
+"""The CE model's subcommands of `cograsp`: `train`, `pretrain-map` and `evaluate-model`
+(parsers and handlers; cograsp_ms/cli.py adds them beside the others)."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import replace
+
+
+def add_parsers(sub, add_output) -> None:
+    train = sub.add_parser("train", help="train the CE model on a dataset file (paper, Sec. III; 70/20/10 split by scenario)")
+    train.add_argument("--data", required=True, help="dataset .h5 written by `cograsp generate`")
+    add_output(train, "--out", folder=True, required=True, help="run folder: model.pt, last.pt, metrics.csv, curves.png, run.json")
+    train.add_argument("--epochs", type=int, default=None, help="default: the paper's 83")
+    train.add_argument("--seed", type=int, default=None, help="initialisation and sampling seed (default 0)")
+    train.add_argument("--split-seed", type=int, default=None, help="seed of the 70/20/10 split by scenario (default 0)")
+    train.add_argument("--map-encoder", choices=("frozen", "scratch"), default=None,
+                       help="frozen ResNet18 conv blocks (paper; default) or trained end to end")  # fmt: skip
+    train.add_argument("--map-encoder-weights", default=None, help="torchvision ResNet18 state dict for the frozen encoder")
+    train.add_argument("--threads", type=int, default=None, help="torch threads (part of what makes a run reproducible; default 1)")
+    train.set_defaults(handler=_train)
+
+    pretrain = sub.add_parser("pretrain-map", help="self-made ResNet18 pretraining: predict occupancy rasters from rendered maps")
+    pretrain.add_argument("--data", required=True, help="dataset .h5 (only its training scenarios are used)")
+    add_output(pretrain, "--out", required=True, help="ResNet18 state dict (.pt) for --map-encoder-weights")
+    pretrain.add_argument("--epochs", type=int, default=None)
+    pretrain.set_defaults(handler=_pretrain)
+
+    evaluate = sub.add_parser("evaluate-model", help="offline metrics of a CE model on a dataset (paper, Tables II-IV)")
+    evaluate.add_argument("--data", required=True, help="dataset .h5")
+    evaluate.add_argument("--model", required=True, help="model.pt written by `cograsp train`")
+    evaluate.add_argument("--split", choices=("test", "val", "all"), default="test",
+                          help="scenarios to score: the held-out 10 %% / 20 %% of the training split, or all (another dataset)")  # fmt: skip
+    add_output(evaluate, "--report", folder=True, default=None, help="folder for report.md, roc.png and affinity.png")
+    evaluate.set_defaults(handler=_evaluate)
+
+
+def _overrides(args, names) -> dict:
+    return {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
+
+
+def _train(args) -> dict:
+    from cograsp_ms.ce.config import CEConfig
+    from cograsp_ms.ce.train import EpochBars, train
+
+    config = replace(CEConfig(), **_overrides(args, ("epochs", "seed", "split_seed", "map_encoder", "map_encoder_weights", "threads")))
+    bars = EpochBars(config.epochs) if not args.json and sys.stderr.isatty() else None
+    try:
+        summary = train(args.data, args.out, config, progress=bars)
+    finally:
+        if bars is not None:
+            bars.close()
+    if not args.json:
+        print(f"{summary['epochs']} epochs, best validation loss {summary['best_val_loss']:.4f} (epoch {summary['best_epoch']}), "
+              f"{summary['seconds']:.0f} s; model {summary['out']}/model.pt")  # fmt: skip
+    return summary
+
+
+def _pretrain(args) -> dict:
+    from cograsp_ms.ce.config import PretrainConfig
+    from cograsp_ms.ce.pretrain import pretrain
+
+    summary = pretrain(args.data, args.out, replace(PretrainConfig(), **_overrides(args, ("epochs",))))
+    if not args.json:
+        print(f"wrote {summary['out']} ({summary['epochs']} epochs, validation IoU {summary['val_iou']}, {summary['seconds']:.0f} s)")
+    return summary
+
+
+def _evaluate(args) -> dict:
+    from cograsp_ms.ce.metrics import evaluate_model
+
+    results = evaluate_model(args.data, args.model, split=args.split, out_dir=args.report)
+    if not args.json:
+        print(f"top-1/3/5 {results['top1']:.1%} / {results['top3']:.1%} / {results['top5']:.1%} (random {results['random_top1']:.1%} / "
+              f"{results['random_top3']:.1%} / {results['random_top5']:.1%}); AUC {results['auc']:.3f}, F1 {results['f1']:.3f} at {results['threshold']:.2f}")  # fmt: skip
+    return results
