@@ -3,8 +3,9 @@
 
 from __future__ import annotations
 
-import sys
 from dataclasses import replace
+
+from cograsp_ms.progress import terminal_progress
 
 
 def add_parsers(sub, add_output) -> None:
@@ -44,12 +45,8 @@ def _train(args) -> dict:
     from cograsp_ms.ce.train import EpochBars, train
 
     config = replace(CEConfig(), **_overrides(args, ("epochs", "seed", "split_seed", "map_encoder", "map_encoder_weights", "threads")))
-    bars = EpochBars(config.epochs) if not args.json and sys.stderr.isatty() else None
-    try:
+    with terminal_progress(args.json, lambda: EpochBars(config.epochs)) as bars:
         summary = train(args.data, args.out, config, progress=bars)
-    finally:
-        if bars is not None:
-            bars.close()
     if not args.json:
         print(f"{summary['epochs']} epochs, best validation loss {summary['best_val_loss']:.4f} (epoch {summary['best_epoch']}), "
               f"{summary['seconds']:.0f} s; model {summary['out']}/model.pt")  # fmt: skip

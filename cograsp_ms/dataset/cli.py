@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
+
+from cograsp_ms.progress import terminal_progress
 
 
 def _positive(text: str) -> int:
@@ -41,20 +42,18 @@ def _generate(args) -> dict:
     split = load_split(args.split)
     options = GenerateOptions(workers=args.workers, use_ray=args.ray is not None, ray_address=None if args.ray in (None, "local") else args.ray,
                               limit=args.limit, seed=args.seed, map_size=args.map_size, overwrite=args.overwrite)  # fmt: skip
-    bar = None
-    if not args.json and sys.stderr.isatty():
-        from tqdm import tqdm
-
-        bar = tqdm(desc=f"generate {split.name}", unit="scenario")
-    try:
+    with terminal_progress(args.json, lambda: _bar(f"generate {split.name}", "scenario")) as bar:
         summary = generate(split, args.out, options, progress=bar)
-    finally:
-        if bar is not None:
-            bar.close()
     if not args.json:
         print(f"{args.out}: {summary['scenarios']} scenarios, {summary['feasible']} of {summary['pairs']} ordered pairs feasible, "
               f"{summary['seconds']:.0f} s; content_sha256 {summary['content_sha256'][:16]}")  # fmt: skip
     return summary
+
+
+def _bar(desc: str, unit: str):
+    from tqdm import tqdm
+
+    return tqdm(desc=desc, unit=unit)
 
 
 def _dataset_info(args) -> dict:
