@@ -63,3 +63,14 @@ def load_model(path: str | Path) -> tuple[CEModel, dict]:
     except (RuntimeError, KeyError, TypeError, AttributeError) as err:
         raise CheckpointError(f"{path}: its weights do not fit this code's CE model ({str(err)[:300]})") from None
     return model.eval(), payload
+
+
+def export_half(source: str | Path, out: str | Path) -> dict:
+    """A checkpoint made small enough to ship: floating weights in fp16 (loaded back into
+    the fp32 model by `load_model`), training state dropped, everything else kept."""
+    payload = read_checkpoint(source)
+    weights = {k: (v.half() if v.is_floating_point() else v) for k, v in payload["model"].items()}
+    kept = {k: v for k, v in payload.items() if k not in ("optimizer", "scheduler", "model", "config")}
+    with atomic_output(out) as tmp:
+        torch.save({**kept, "config": payload["config"].to_dict(), "model": weights, "exported_from": str(source)}, tmp)
+    return {"out": str(out), "bytes": Path(out).stat().st_size, "data_sha256": payload["data_sha256"]}

@@ -35,6 +35,11 @@ def add_parsers(sub, add_output) -> None:
     add_output(evaluate, "--report", folder=True, default=None, help="folder for report.md, roc.png and affinity.png")
     evaluate.set_defaults(handler=_evaluate)
 
+    export = sub.add_parser("export-model", help="a trained model.pt as a small fp16 checkpoint to ship (no training state)")
+    export.add_argument("--model", required=True, help="model.pt written by `cograsp train`")
+    add_output(export, "--out", required=True, help="checkpoint to write (e.g. assets/models/ce_train.pt)")
+    export.set_defaults(handler=_export)
+
 
 def _overrides(args, names) -> dict:
     return {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
@@ -71,3 +76,12 @@ def _evaluate(args) -> dict:
         print(f"top-1/3/5 {results['top1']:.1%} / {results['top3']:.1%} / {results['top5']:.1%} (random {results['random_top1']:.1%} / "
               f"{results['random_top3']:.1%} / {results['random_top5']:.1%}); AUC {results['auc']:.3f}, F1 {results['f1']:.3f} at {results['threshold']:.2f}")  # fmt: skip
     return results
+
+
+def _export(args) -> dict:
+    from cograsp_ms.ce.checkpoint import export_half
+
+    summary = export_half(args.model, args.out)
+    if not args.json:
+        print(f"wrote {summary['out']} ({summary['bytes'] / 1e6:.1f} MB)")
+    return summary
