@@ -38,8 +38,8 @@ def describe(path: str | Path) -> dict:
 
 
 def contact_sheet(path: str | Path, out: str | Path, count: int = 6) -> None:
-    """Maps of the first scenarios that have a feasible pair, with their candidates (base
-    positions in the model frame) and that pair drawn on them."""
+    """Maps of `count` scenarios spread over the split (those with a feasible pair), with
+    their candidates (base positions in the model frame) and one feasible pair drawn on them."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -49,7 +49,8 @@ def contact_sheet(path: str | Path, out: str | Path, count: int = 6) -> None:
 
     with h5py.File(path, "r") as f:
         groups = [f["scenarios"][k] for k in f["scenarios"]]
-        chosen = [g for g in groups if g["S"][()].any()][:count] or groups[:count]
+        pool = [g for g in groups if g["S"][()].any()] or groups
+        chosen = pool[:: max(1, len(pool) // count)][:count]  # spread over the split
         cols = min(3, len(chosen))
         rows = (len(chosen) + cols - 1) // cols
         fig, axes = plt.subplots(rows, cols, figsize=(4 * cols, 4 * rows), squeeze=False)
