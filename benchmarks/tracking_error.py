@@ -6,9 +6,10 @@ refinement plans with a swing; a pair is run once), and pools the executor's per
 errors against the TOPP-RA-timed plan. Prints one JSON object: for rigid carries,
 swinging carries and all, per phase (lift, carry, swing, lower) and over all phases, the
 max, p50, p95 and p99 of the object's and the bases' planar position and yaw error; each
-run's outcome and maxima; provenance. --open-loop runs the executor without its closed
-loop on the object (the before of closing it).
-Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0] [--open-loop]
+run's outcome and maxima; provenance. `--loop both` runs every pair with and without
+the executor's closed loop on the object (before and after closing it), keyed
+closed_loop / open_loop.
+Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0] [--loop closed|open|both]
 """
 
 import argparse
@@ -48,25 +49,15 @@ def key(sample) -> tuple:
     return scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), i, j
 
 
-def main():
-    parser = argparse.ArgumentParser()
-    parser.add_argument("--pairs", type=int, default=30, help="planner-feasible pairs of any kind")
-    parser.add_argument("--swinging", type=int, default=10, help="further pairs planned with a swing")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--open-loop", action="store_true", help="no object feedback in the executor")
-    args = parser.parse_args()
-    start = time.perf_counter()
-    runs, tracks = [], {"rigid": [], "swinging": []}
-    for scenario, oracle, i, j, plan in sampled(args):
-        result, _ = execute_pair(scenario, i, j, oracle=oracle, object_feedback=not args.open_loop)
-        tracks["swinging" if plan.swings else "rigid"].append(result.tracking)
-        summary = {k: v for k, v in result.to_json().items() if k != "tracking_by_phase"}
-        runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
-                         pair=[i, j], swings=plan.swings, **summary))  # fmt: skip
-        print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
+LOOPS = {"closed": [True], "open": [False], "both": [False, True]}
+"""--loop: the executor with its closed loop on the object, without it, or each pair both ways."""
+
+
+def report(runs: list[dict], tracks: dict[str, list[Tracking]]) -> dict:
+    """Outcomes and tracking-error distributions of one executor setting."""
     pooled = {kind: Tracking.concatenate(parts) for kind, parts in tracks.items() if parts}
     pooled["all"] = Tracking.concatenate([t for parts in tracks.values() for t in parts])
-    print(json.dumps({
+    return {
         "executions": len(runs),
         "rigid": len(tracks["rigid"]),
         "swinging": len(tracks["swinging"]),
@@ -74,8 +65,30 @@ def main():
         "failures": [r for r in runs if not r["success"]],
         "tracking": {kind: distribution(t) for kind, t in pooled.items()},
         "runs": runs,
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--pairs", type=int, default=30, help="planner-feasible pairs of any kind")
+    parser.add_argument("--swinging", type=int, default=10, help="further pairs planned with a swing")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--loop", choices=sorted(LOOPS), default="closed", help="object feedback in the executor")
+    args = parser.parse_args()
+    start = time.perf_counter()
+    settings = {feedback: ([], {"rigid": [], "swinging": []}) for feedback in LOOPS[args.loop]}
+    for scenario, oracle, i, j, plan in sampled(args):
+        for feedback, (runs, tracks) in settings.items():
+            result, _ = execute_pair(scenario, i, j, oracle=oracle, object_feedback=feedback)
+            tracks["swinging" if plan.swings else "rigid"].append(result.tracking)
+            summary = {k: v for k, v in result.to_json().items() if k != "tracking_by_phase"}
+            runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
+                             pair=[i, j], swings=plan.swings, object_feedback=feedback, **summary))  # fmt: skip
+            print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
+    print(json.dumps({
+        **{("closed_loop" if feedback else "open_loop"): report(*setting) for feedback, setting in settings.items()},
         "wall_seconds": round(time.perf_counter() - start, 1),
-        "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed, object_feedback=not args.open_loop),
+        "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed, loop=args.loop),
     }))  # fmt: skip
 
 

@@ -76,7 +76,7 @@ class Tracking:
             values = getattr(self, name).ravel()
             for stat in stats:
                 q = 100.0 if stat == "max" else float(stat[1:])
-                out[f"{name}_err_{stat}_{unit}"] = float(np.percentile(values, q)) if values.size else float("nan")
+                out[f"{name}_err_{stat}_{unit}"] = float(np.percentile(values, q)) if values.size else NAN
         return out
 
     def by_phase(self) -> dict[str, dict]:
@@ -210,46 +210,65 @@ class TransportExecutor:
 
     def _track(self, phase: str, planned_object, planned_bases):
         self.object_error = pose_delta(self._object_pose(), planned_object)
-        bases = [pose_delta(self._base_pose(k), planned_bases[k]) for k in range(2)]
+        (pos_0, yaw_0), (pos_1, yaw_1) = (planar_error(pose_delta(self._base_pose(k), planned_bases[k])) for k in range(2))
         self._phases.append(phase)
-        self._errors.append([*planar_error(self.object_error), *(planar_error(b)[0] for b in bases), *(planar_error(b)[1] for b in bases)])
+        self._errors.append([*planar_error(self.object_error), pos_0, pos_1, yaw_0, yaw_1])
 
     def _check(self, info):
+        """Record the step's first failed check (robot 0's before robot 1's, then contact)."""
         handles = self.task.handle_positions[:, list(self.handles)]  # (1, 2, 3), once per step
-        for k, agent in enumerate(self.agents):
-            rel = (agent.tcp_pose.inv() * Pose.create_from_pq(handles[:, k])).p[0].cpu().numpy()
-            slip = float(np.linalg.norm(rel - self.anchor[k]))
-            self.max_slip = max(self.max_slip, slip)
-            qpos = agent.robot.get_qpos()[0].cpu().numpy()
-            reach = float(np.linalg.norm(qpos[:2] - handles[0, k, :2].cpu().numpy()))
-            self.reach_min, self.reach_max = min(self.reach_min, reach), max(self.reach_max, reach)
-            q = qpos[3:9]
-            lo, hi = self.arm_limits[k]
-            if not bool(info[f"grasped_by_{k}"][0]):
-                self.failure = Reason.DROPPED
-            elif slip > success.SLIP_LIMIT:
-                self.failure = Reason.GRASP_SLIP
-            elif not robot_model.REACH_MIN - success.REACH_TOLERANCE <= reach <= robot_model.REACH_MAX + success.REACH_TOLERANCE:
-                self.failure = Reason.REACH_VIOLATION
-            elif np.any(q < lo - 1e-3) or np.any(q > hi + 1e-3):
-                self.failure = Reason.JOINT_LIMIT
-        if self.failure is None and bool(info["collision"][0]):
-            self.failure = Reason.COLLISION
+        failures = [self._check_robot(k, handles[:, k], info) for k in range(2)]
+        failures.append(Reason.COLLISION if bool(info["collision"][0]) else None)
+        self.failure = next((f for f in failures if f is not None), None)
 
-    def _interpolate_arms(self, goals, seconds, check=False):
+    def _check_robot(self, k: int, handle, info) -> Reason | None:
+        agent = self.agents[k]
+        rel = (agent.tcp_pose.inv() * Pose.create_from_pq(handle)).p[0].cpu().numpy()
+        slip = float(np.linalg.norm(rel - self.anchor[k]))
+        self.max_slip = max(self.max_slip, slip)
+        qpos = agent.robot.get_qpos()[0].cpu().numpy()
+        reach = float(np.linalg.norm(qpos[:2] - handle[0, :2].cpu().numpy()))
+        self.reach_min, self.reach_max = min(self.reach_min, reach), max(self.reach_max, reach)
+        lo, hi = self.arm_limits[k]
+        if not bool(info[f"grasped_by_{k}"][0]):
+            return Reason.DROPPED
+        if slip > success.SLIP_LIMIT:
+            return Reason.GRASP_SLIP
+        if not robot_model.REACH_MIN - success.REACH_TOLERANCE <= reach <= robot_model.REACH_MAX + success.REACH_TOLERANCE:
+            return Reason.REACH_VIOLATION
+        if np.any(qpos[3:9] < lo - 1e-3) or np.any(qpos[3:9] > hi + 1e-3):
+            return Reason.JOINT_LIMIT
+        return None
+
+    def _ramp(self, seconds):
+        """Fractions 0 < a <= 1 of a smooth (cosine) move, one per control step."""
+        n = max(int(round(seconds / self.dt)), 1)
+        return 0.5 - 0.5 * np.cos(np.pi * np.arange(1, n + 1) / n)
+
+    def _interpolate_arms(self, goals, seconds):
         starts = [q.copy() for q in self.arm_q]
-        n = max(int(round(seconds / self.dt)), 1)
-        for step in range(1, n + 1):
-            a = 0.5 - 0.5 * np.cos(np.pi * step / n)
+        for a in self._ramp(seconds):
             self.arm_q = [s + (g - s) * a for s, g in zip(starts, goals)]
-            self._step(check)
+            self._step()
 
-    def _cartesian(self, targets_from, targets_to, seconds, check=False):
-        n = max(int(round(seconds / self.dt)), 1)
-        for step in range(1, n + 1):
-            a = 0.5 - 0.5 * np.cos(np.pi * step / n)
+    def _cartesian(self, targets_from, targets_to, seconds):
+        for a in self._ramp(seconds):
             self.arm_q = [self._ik(k, p0 + (p1 - p0) * a) for k, (p0, p1) in enumerate(zip(targets_from, targets_to))]
-            self._step(check)
+            self._step()
+
+    def _lower(self, seconds) -> list[np.ndarray]:
+        """Both TCPs straight down to LOWER_TCP_HEIGHT keeping their orientation (after a
+        swing a gripper is not square to its base: squaring it would twist the grasp on
+        the handle); returns where the TCPs end."""
+        starts = [robot_model.tcp_world_pose(self.base_target[k], self.arm_q[k]) for k in range(2)]
+        for a in self._ramp(seconds):
+            for k, start in enumerate(starts):
+                target = start.copy()
+                target[2, 3] += (LOWER_TCP_HEIGHT - start[2, 3]) * a
+                result = robot_model.solve_arm_ik(self.base_target[k], target, seed=self.arm_q[k])
+                self.arm_q[k] = result.q if result.reachable else self.arm_q[k]
+            self._step()
+        return [np.array([*start[:2, 3], LOWER_TCP_HEIGHT]) for start in starts]
 
     def _resampled(self, t, poses) -> np.ndarray:
         """(x, y, yaw) poses of the trajectory, linearly interpolated at times t."""
@@ -290,7 +309,16 @@ class TransportExecutor:
     # ------------------------------------------------------------------ run
     def run(self) -> ExecutionResult:
         start_wall = time.perf_counter()
-        plan = self.trajectory
+        self._grasp_and_lift()
+        self._carry()
+        self.base_velocity = [np.zeros(3), np.zeros(3)]
+        for _ in range(int(1.0 / self.dt)):  # settle
+            self._step(check_carry=self.failure is None)
+        if self.failure is None:
+            self._put_down()
+        return self._result(time.perf_counter() - start_wall)
+
+    def _grasp_and_lift(self):
         handles = [self._handle(k) for k in range(2)]
         approach = [(h[:2] - b[:2]) / np.linalg.norm(h[:2] - b[:2]) for h, b in zip(handles, self.base_target)]
         pre = [h - self.pregrasp_offset * np.array([d[0], d[1], 0.0]) for h, d in zip(handles, approach)]
@@ -301,14 +329,16 @@ class TransportExecutor:
         lifted = [h.copy() for h in handles]
         for p in lifted:
             p[2] = robot_model.CARRY_HEIGHT
-        self.reference = ("lift", plan.object[0], list(plan.robots[0]))
+        self.reference = ("lift", self.trajectory.object[0], list(self.trajectory.robots[0]))
         self._cartesian(handles, lifted, self.lift_s)
         handle_poses = [Pose.create_from_pq(self.task.handle_positions[:, h]) for h in self.handles]
         self.anchor = [(a.tcp_pose.inv() * handle_poses[k]).p[0].cpu().numpy() for k, a in enumerate(self.agents)]
-        # carry: bases follow the timed trajectory at the control rate, arms hold. A step is
-        # measured against the plan at its end; it commands the plan at its middle, since
-        # the drives hold that target (with the plan's velocity) over the whole step
-        t = np.arange(self.dt, plan.duration + self.dt, self.dt)
+
+    def _carry(self):
+        """Bases follow the timed trajectory at the control rate, arms hold (or follow a
+        swing). A step is measured against the plan at its end; it commands the plan at its
+        middle, since the drives hold that target (with the plan's velocity) over the step."""
+        t = np.arange(self.dt, self.trajectory.duration + self.dt, self.dt)
         obj, tracks = self._planned(t)
         command_obj, commands = self._planned(t - self.dt / 2)
         velocities = [np.gradient(track, self.dt, axis=0) for track in commands]
@@ -322,23 +352,19 @@ class TransportExecutor:
             self.reference = (str(phases[n]), obj[n], [tracks[k][n] for k in range(2)])
             self._step(check_carry=True)
             if self.failure is not None:
-                break
-        self.base_velocity = [np.zeros(3), np.zeros(3)]
-        for _ in range(int(1.0 / self.dt)):  # settle
-            self._step(check_carry=self.failure is None)
-        if self.failure is None:
-            held = [self._handle(k) for k in range(2)]
-            low = [h - np.array([0, 0, h[2] - LOWER_TCP_HEIGHT]) for h in held]
-            self.reference = ("lower", plan.object[-1], [tracks[k][-1] for k in range(2)])
-            self._cartesian(held, low, self.lower_s)
-            self.reference = None
-            self.gripper = [1.0, 1.0]
-            self._interpolate_arms(self.arm_q, self.release_s)
-            retreat = [self._ik(k, low[k] - self.pregrasp_offset * np.array([*approach_now(self.agents[k]), 0.0])) for k in range(2)]
-            self._interpolate_arms(retreat, self.approach_s)
-            for _ in range(int(1.0 / self.dt)):
-                self._step()
-        return self._result(time.perf_counter() - start_wall)
+                return
+
+    def _put_down(self):
+        end_object, end_bases = self._planned(np.array([self.trajectory.duration]))
+        self.reference = ("lower", end_object[0], [track[0] for track in end_bases])
+        low = self._lower(self.lower_s)
+        self.reference = None
+        self.gripper = [1.0, 1.0]
+        self._interpolate_arms(self.arm_q, self.release_s)
+        retreat = [self._ik(k, low[k] - self.pregrasp_offset * np.array([*approach_now(self.agents[k]), 0.0])) for k in range(2)]
+        self._interpolate_arms(retreat, self.approach_s)
+        for _ in range(int(1.0 / self.dt)):
+            self._step()
 
     def _result(self, wall_seconds: float) -> ExecutionResult:
         """The task's verdict at the end beside the executor's per-step checks."""
