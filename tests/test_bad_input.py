@@ -211,7 +211,7 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
     time.sleep(3.0)  # well into labelling (which takes a minute)
     run.send_signal(signal.SIGINT)
-    _, err = run.communicate(timeout=60)
+    _, err = run.communicate(timeout=300)  # the signal is handled when the running compiled kernel returns (seconds; more on a loaded machine)
     assert run.returncode == 130 and err.strip() == "cograsp label: interrupted", err
     assert listing(tmp_path) == []
 
