@@ -1,79 +1,130 @@
-"""Completeness check: fast labels against the slow reference planner.
+"""Completeness check: fast labels against the slow reference planner, on tight scenes and
+on the shipped ones, reported separately.
 
 The reference plans on a lattice of twice the resolution in x, y and yaw, without the
-single-robot pruning (every pair is searched), with the same swing refinement. Pairs are
-sampled across shipped scenarios among those that need planning (different handles,
-bases not overlapping at the grasp, grasps that can hold the object): an equal share per
-scenario, topped up from the others where a scenario has too few. Prints one JSON object
-with the agreement, the disagreements both ways and how many pairs needed a swing.
-Run: .venv/bin/python benchmarks/reference_agreement.py [--pairs 300] [--seed 0]
+single-robot pruning (every pair is searched), with the same swing refinement and the same
+clearances. Each half draws one random table and yaw for each of its (scene, object)
+entries and samples pairs among those that need planning (different handles, bases not
+overlapping at the grasp, grasps that can hold the object): an equal share per scenario,
+topped up from the others where a scenario has too few (`sample_pairs`, which
+execute_agreement.py reuses). Prints one JSON object with, per half, the agreement, the
+disagreements both ways with their reasons, and how many pairs needed a swing.
+Run: .venv/bin/python benchmarks/reference_agreement.py [--pairs 150] [--seed 0] [--tight | --shipped]
 """
+
+from __future__ import annotations
 
 import argparse
 import json
 import time
-from dataclasses import asdict
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from cograsp_ms import robot_model, specs
-from cograsp_ms.candidates import grasp_candidates
-from cograsp_ms.planning.planner import FAST, REFERENCE, TransportPlanner
+from cograsp_ms import specs
+from cograsp_ms.candidates import Candidate, grasp_candidates
+from cograsp_ms.planning.planner import FAST, REFERENCE, PlannerConfig, TransportPlanner
 from cograsp_ms.provenance import provenance
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
-SCENARIOS = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar"),
-             ("eval", "t_panel"), ("eval", "triangle"), ("eval", "asym_panel"), ("lab", "lab_bar"),
-             ("train_a", "long_bar"), ("eval", "triangle")]  # fmt: skip
+SHIPPED = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar"),
+           ("eval", "t_panel"), ("eval", "triangle"), ("eval", "asym_panel"), ("lab", "lab_bar"),
+           ("train_a", "long_bar"), ("eval", "triangle")]  # fmt: skip
+TIGHT = [("tight_door", "rect_panel"), ("tight_corner", "rect_panel"), ("l_corridor", "lab_bar"), ("tight_door", "l_panel"),
+         ("tight_corner", "l_panel"), ("l_corridor", "long_bar"), ("tight_door", "rect_panel"), ("tight_corner", "rect_panel"),
+         ("l_corridor", "lab_bar"), ("l_corridor", "rect_panel")]  # fmt: skip
+"""The tight scenes (assets/scenes): `tight_door`, a 0.73 m door through a 0.3 m wall, and
+`tight_corner`, a 0.73 m door through a 0.4 m wall next to a side wall, both 10 cm wider
+than rect_panel's 0.63 m across its handles and with tables close to the wall; and
+`l_corridor`, a 0.9 m L-shaped corridor ending in a 0.7 m door."""
+
+
+@dataclass
+class Draw:
+    """One scenario of a half, its fast planner and the pairs sampled from it."""
+
+    scenario: Scenario
+    candidates: list[Candidate]
+    planner: TransportPlanner
+    pairs: list[tuple[int, int]]
+
+
+def needs_planning(planner: TransportPlanner) -> list[tuple[int, int]]:
+    """Unordered pairs (i < j) that no screen but the single-robot one rules out."""
+    m = len(planner.candidates)
+    return [(i, j) for i in range(m) for j in range(i + 1, m) if planner.screen(i, j) in (None, Reason.SINGLE_ROBOT_BLOCKED)]
+
+
+def sample_pairs(entries, n_pairs: int, rng: np.random.Generator, config: PlannerConfig = FAST) -> list[Draw]:
+    """A random table and yaw for each (scene, object) entry and `n_pairs` pairs in all
+    among those that need planning, shared out equally and topped up from the scenarios
+    that have more."""
+    draws = []
+    for scene, obj in entries:
+        spec = specs.load_scene(scene)
+        scenario = Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
+        candidates = grasp_candidates(scenario)
+        planner = TransportPlanner(scenario, candidates, config)
+        eligible = needs_planning(planner)
+        draws.append(Draw(scenario, candidates, planner, [eligible[k] for k in rng.permutation(len(eligible))]))
+    share = [0] * len(draws)
+    while sum(share) < n_pairs and any(n < len(d.pairs) for n, d in zip(share, draws)):
+        for k, d in enumerate(draws):
+            if share[k] < len(d.pairs) and sum(share) < n_pairs:
+                share[k] += 1
+    for n, d in zip(share, draws):
+        d.pairs = d.pairs[:n]
+    return draws
+
+
+def compare(draws: list[Draw]) -> dict:
+    """Fast against reference on every sampled pair, one scenario's lattices at a time (the
+    reference's are 8x larger): `draws` is emptied as it goes."""
+    rows, scenarios, start = [], [], time.perf_counter()
+    while draws:
+        d = draws.pop(0)
+        scenarios.append([d.scenario.scene.name, d.scenario.obj.name, d.scenario.table, round(d.scenario.yaw, 4), len(d.pairs)])
+        reference = TransportPlanner(d.scenario, d.candidates, REFERENCE)
+        for i, j in d.pairs:
+            fast, fast_reason = d.planner.plan(i, j)
+            ref, ref_reason = reference.plan(i, j)
+            rows.append(dict(scene=d.scenario.scene.name, object=d.scenario.obj.name, table=d.scenario.table,
+                             yaw=round(d.scenario.yaw, 4), pair=[i, j], fast=fast is not None, reference=ref is not None,
+                             fast_reason=fast_reason, reference_reason=ref_reason,
+                             fallback=d.planner.on_fine_lattice(i) or d.planner.on_fine_lattice(j),
+                             fast_clearance_m=None if fast is None else round(fast.verify(d.scenario).min_clearance_m, 4)))  # fmt: skip
+    fast_only = [r for r in rows if r["fast"] and not r["reference"]]
+    ref_only = [r for r in rows if r["reference"] and not r["fast"]]
+    return {
+        "pairs": len(rows),
+        "scenarios": scenarios,
+        "agreement": 1 - (len(fast_only) + len(ref_only)) / max(len(rows), 1),
+        "feasible_fast": sum(r["fast"] for r in rows),
+        "feasible_reference": sum(r["reference"] for r in rows),
+        "swing_fast": sum(r["fast_reason"] == Reason.OK_SWING for r in rows),
+        "swing_reference": sum(r["reference_reason"] == Reason.OK_SWING for r in rows),
+        "fast_only": fast_only,
+        "reference_only": ref_only,
+        "seconds": round(time.perf_counter() - start, 1),
+    }
 
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--pairs", type=int, default=300)
+    parser.add_argument("--pairs", type=int, default=150, help="pairs per half")
     parser.add_argument("--seed", type=int, default=0)
+    only = parser.add_mutually_exclusive_group()
+    only.add_argument("--tight", action="store_true", help="the tight half only")
+    only.add_argument("--shipped", action="store_true", help="the shipped half only")
     args = parser.parse_args()
-    rng = np.random.default_rng(args.seed)
-    start = time.perf_counter()
-    pools = []
-    for scene, obj in SCENARIOS:
-        spec = specs.load_scene(scene)
-        scenario = Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
-        cands = grasp_candidates(scenario)
-        fast = TransportPlanner(scenario, cands, FAST)
-        eligible = [(i, j) for i in range(len(cands)) for j in range(i + 1, len(cands)) if fast.screen(i, j) in (None, Reason.SINGLE_ROBOT_BLOCKED)]
-        feet = [robot_model.footprint_polygon(c.base_pose) for c in cands]
-        assert all(not feet[i].intersects(feet[j]) for i, j in eligible)
-        pools.append((scenario, cands, fast, [eligible[k] for k in rng.permutation(len(eligible))]))
-    share = [0] * len(pools)
-    while sum(share) < args.pairs and any(n < len(p[3]) for n, p in zip(share, pools)):
-        for k, p in enumerate(pools):
-            if share[k] < len(p[3]) and sum(share) < args.pairs:
-                share[k] += 1
-    rows = []
-    for k, n in enumerate(share):
-        scenario, cands, fast, eligible = pools[k]
-        pools[k] = None  # one scenario's lattices at a time: the reference's are 8x larger
-        ref = TransportPlanner(scenario, cands, REFERENCE)
-        for i, j in eligible[:n]:
-            f, f_reason = fast.plan(i, j)
-            r, r_reason = ref.plan(i, j)
-            rows.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
-                             pair=[i, j], fast=f is not None, reference=r is not None, fast_reason=f_reason, reference_reason=r_reason))  # fmt: skip
-    fast_only = [r for r in rows if r["fast"] and not r["reference"]]
-    ref_only = [r for r in rows if r["reference"] and not r["fast"]]
-    print(json.dumps({
-        "pairs": len(rows),
-        "agreement": 1 - (len(fast_only) + len(ref_only)) / len(rows),
-        "feasible_fast": sum(r["fast"] for r in rows),
-        "feasible_reference": sum(r["reference"] for r in rows),
-        "swing_fast": sum(r["fast_reason"] == "ok_swing" for r in rows),
-        "swing_reference": sum(r["reference_reason"] == "ok_swing" for r in rows),
-        "fast_only": fast_only,
-        "reference_only": ref_only,
-        "seconds": round(time.perf_counter() - start, 1),
-        "provenance": provenance(fast_config=asdict(FAST), reference_config=asdict(REFERENCE), seed=args.seed),
-    }))
+    # each half has its own generator, so a half samples the same pairs whether or not the other runs
+    halves = {"tight": (TIGHT, np.random.default_rng([args.seed, 1])), "shipped": (SHIPPED, np.random.default_rng(args.seed))}
+    if args.tight or args.shipped:
+        halves = {k: v for k, v in halves.items() if (k == "tight") == args.tight}
+    out = {name: compare(sample_pairs(entries, args.pairs, rng)) for name, (entries, rng) in halves.items()}
+    out["provenance"] = provenance(fast_config=asdict(FAST), reference_config=asdict(REFERENCE), seed=args.seed, pairs_per_half=args.pairs)
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":
