@@ -1,11 +1,15 @@
-"""Labelling speed of the feasibility oracle on shipped training scenarios.
+"""Labelling speed of the feasibility oracle on shipped training scenarios (or, with
+--tight, on the tight scenes of reference_agreement.py).
 
 Prints one JSON object: {"scenarios", "pairs", "ms_per_pair_median", "ms_per_pair_p95",
+"seconds_per_scenario_mean", "seconds_per_scenario_p95", "cpu_seconds_per_scenario_mean",
 "feasible_fraction", "swinging_pairs", "per_scenario": [...]}; "swinging_pairs" counts the
-feasible ordered pairs only the formation-flexibility refinement found. Time per scenario covers candidates, the
-shared C-space masks, every pair's screening/search and the trajectory synthesis and
-dense verification of every feasible pair, divided by the m (m - 1) ordered pairs.
-Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S]
+feasible ordered pairs only the formation-flexibility refinement found. Time per scenario
+covers candidates, the shared C-space masks, every pair's screening/search and the
+trajectory synthesis and dense verification of every feasible pair; per pair it is divided
+by the m (m - 1) ordered pairs. "cpu_seconds" is the process's CPU time, which other
+processes sharing the core do not inflate as they do the wall time.
+Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight]
 """
 
 import argparse
@@ -13,6 +17,8 @@ import json
 import time
 
 import numpy as np
+
+from reference_agreement import TIGHT
 
 from cograsp_ms import specs
 from cograsp_ms.candidates import grasp_candidates
@@ -26,23 +32,26 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--scenarios", type=int, default=6)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--tight", action="store_true", help="label the tight scenes instead of the training ones")
     args = parser.parse_args()
     rng = np.random.default_rng(args.seed)
     rows = []
     for k in range(args.scenarios):
-        scene = ("train_a", "train_b")[k % 2]
-        obj = ("long_bar", "rect_panel")[(k // 2) % 2]
-        n_tables = len(specs.load_scene(scene).tables)
-        table, yaw = int(rng.integers(n_tables)), int(rng.integers(24))
-        start = time.perf_counter()
+        if args.tight:
+            scene, obj = TIGHT[k % len(TIGHT)]
+        else:
+            scene, obj = ("train_a", "train_b")[k % 2], ("long_bar", "rect_panel")[(k // 2) % 2]
+        spec = specs.load_scene(scene)
+        table, yaw = int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations if args.tight else 24))
+        start, cpu = time.perf_counter(), time.process_time()
         scenario = Scenario.load(scene, obj, table, yaw)
         candidates = grasp_candidates(scenario)
         labels = FeasibilityOracle(scenario, candidates=candidates).label_all()
-        seconds = time.perf_counter() - start
+        seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
         m = len(candidates)
         pairs = m * (m - 1)
-        rows.append(dict(scene=scene, object=obj, table=table, yaw=yaw, m=m, pairs=pairs, feasible=int(labels.S.sum()),
-                         seconds=round(seconds, 3), ms_per_pair=1000 * seconds / max(pairs, 1), reasons=labels.reasons))  # fmt: skip
+        rows.append(dict(scene=scene, object=obj, table=table, yaw=yaw, m=m, pairs=pairs, feasible=int(labels.S.sum()), seconds=round(seconds, 3),
+                         cpu_seconds=round(cpu, 3), ms_per_pair=1000 * seconds / max(pairs, 1), reasons=labels.reasons))  # fmt: skip
     per_pair = np.array([r["ms_per_pair"] for r in rows])
     total_pairs = sum(r["pairs"] for r in rows)
     print(json.dumps({
@@ -50,10 +59,13 @@ def main():
         "pairs": total_pairs,
         "ms_per_pair_median": float(np.median(per_pair)),
         "ms_per_pair_p95": float(np.percentile(per_pair, 95)),
+        "seconds_per_scenario_mean": float(np.mean([r["seconds"] for r in rows])),
+        "seconds_per_scenario_p95": float(np.percentile([r["seconds"] for r in rows], 95)),
+        "cpu_seconds_per_scenario_mean": float(np.mean([r["cpu_seconds"] for r in rows])),
         "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
         "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
         "per_scenario": rows,
-        "provenance": provenance(planner_config=FAST, seed=args.seed),
+        "provenance": provenance(planner_config=FAST, seed=args.seed, tight=args.tight),
     }))
 
 

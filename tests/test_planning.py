@@ -225,3 +225,34 @@ def test_no_reported_trajectory_ever_collides(tmp_path_factory, seed, length, n_
         out = tmp / f"t_{i}_{j}.json"
         timed(plan).write(out)
         assert check_trajectory_file(out, scene_path, obj_path) == []
+
+
+def test_dense_check_keeps_the_configured_clearances():
+    """Every sample of a reported trajectory keeps the object `object_clearance` from the
+    walls and each base `base_clearance` from walls and tables (exact shapely distances)."""
+    import shapely
+
+    from cograsp_ms import robot_model
+    from cograsp_ms.planning.formation import transform_points
+
+    config = PlannerConfig(object_clearance=0.02, base_clearance=0.015)
+    scenario = Scenario.load("lab", "lab_bar", 0, 0)
+    oracle = FeasibilityOracle(scenario, config)
+    rng = np.random.default_rng(1)
+    m, checked = len(oracle.candidates), 0
+    ring = np.array(scenario.carried_outline.exterior.coords[:-1])
+    for _ in range(200):
+        i, j = (int(v) for v in rng.choice(m, size=2, replace=False))
+        plan, _ = oracle.plan(i, j)
+        if plan is None:
+            continue
+        obj, bases = plan.poses(plan.sample())
+        objects = shapely.polygons(transform_points(obj, ring))
+        assert shapely.distance(scenario.walls, objects).min() >= config.object_clearance - 1e-9
+        for k in range(2):
+            feet = shapely.polygons(transform_points(bases[:, k], robot_model.FOOTPRINT_CORNERS))
+            assert shapely.distance(shapely.union(scenario.walls, scenario.tables), feet).min() >= config.base_clearance - 1e-9
+        checked += 1
+        if checked == 3:
+            break
+    assert checked == 3

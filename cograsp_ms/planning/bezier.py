@@ -55,20 +55,23 @@ def through_waypoints(waypoints: np.ndarray, boxes_lo: np.ndarray, boxes_hi: np.
     m = len(w) - 1
     reach = np.zeros(len(w))
     tangent = np.zeros_like(w)
-    for k in range(1, m):
-        direction = w[k + 1] - w[k - 1]
-        norm = np.linalg.norm(direction)
-        if norm < 1e-12:
-            continue
-        tangent[k] = direction / norm
-        reach[k] = smoothing * min(np.linalg.norm(w[k] - w[k - 1]), np.linalg.norm(w[k + 1] - w[k]))
-        for _ in range(12):  # halve until both control points sit inside their boxes
-            before, after = w[k] - reach[k] * tangent[k], w[k] + reach[k] * tangent[k]
-            if np.all(before >= boxes_lo[k - 1]) and np.all(before <= boxes_hi[k - 1]) and np.all(after >= boxes_lo[k]) and np.all(after <= boxes_hi[k]):
-                break
-            reach[k] /= 2
-        else:
-            reach[k] = 0.0
+    if m > 1:
+        direction = w[2:] - w[:-2]
+        norm = np.linalg.norm(direction, axis=1)
+        turning = norm >= 1e-12
+        inner = np.flatnonzero(turning) + 1
+        tangent[inner] = direction[turning] / norm[turning, None]
+        lengths = np.linalg.norm(np.diff(w, axis=0), axis=1)
+        reach[inner] = smoothing * np.minimum(lengths[inner - 1], lengths[inner])
+        # halve (up to 12 times, else drop) until both control points sit inside their boxes
+        settled = np.zeros(len(inner), dtype=bool)
+        for _ in range(12):
+            before = w[inner] - reach[inner, None] * tangent[inner]
+            after = w[inner] + reach[inner, None] * tangent[inner]
+            settled |= (np.all((before >= boxes_lo[inner - 1]) & (before <= boxes_hi[inner - 1]), axis=1)
+                        & np.all((after >= boxes_lo[inner]) & (after <= boxes_hi[inner]), axis=1))  # fmt: skip
+            reach[inner[~settled]] /= 2
+        reach[inner[~settled]] = 0.0
     control = np.empty((m, 4, w.shape[1]))
     control[:, 0] = w[:-1]
     control[:, 3] = w[1:]

@@ -6,158 +6,138 @@
   at the grasp, clears walls, tables and the map bounds. Computed once per candidate,
   then a pair's free space is just `object_free & mask_i & mask_j`.
 
-Every test keeps a clearance `margin`. A distance field of the obstacles decides most
-base cells from two covering and two inscribed circles of the footprint; only cells in
-the thin band between fall back to the exact separating-axis test.
+A cell stands for its yaw interval: it is free if the body clears at the cell's yaw and
+at the half-steps either side. Those half-step samples are shared by neighbouring cells,
+so a mask costs two yaw samples per cell, not three. The object keeps `object_margin`
+from the walls, a base `base_margin` from walls and tables. A distance field of the
+obstacles decides most cells (from the object's bounding circle; from two covering and
+two inscribed circles of the base footprint); only cells in the thin band between fall
+back to the exact separating-axis test.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 
 import numba
 import numpy as np
 import shapely
-from scipy.ndimage import distance_transform_edt
 
 from cograsp_ms import robot_model
-from cograsp_ms.planning.collision import _separated, collides
+from cograsp_ms.planning.collision import FIELD_RES, FIELD_SLACK, FIELD_UNDERSTATES, DistanceField, _separated, body_hits, field_at
 from cograsp_ms.planning.convex_sets import ConvexSet
 from cograsp_ms.planning.lattice import Lattice
 
-FIELD_RES = 0.01
-"""Resolution of the obstacle distance field (m); its error is covered by FIELD_SLACK."""
-FIELD_SLACK = 0.015
-
-
-@dataclass(frozen=True)
-class DistanceField:
-    values: np.ndarray  # (H, W) float64, metres to the nearest obstacle (0 inside / outside bounds)
-    x0: float
-    y0: float
-
-    @classmethod
-    def of(cls, obstacles, bounds) -> DistanceField:
-        (bx0, by0), (bx1, by1) = bounds
-        xs = np.arange(bx0 - FIELD_RES, bx1 + 2 * FIELD_RES, FIELD_RES)
-        ys = np.arange(by0 - FIELD_RES, by1 + 2 * FIELD_RES, FIELD_RES)
-        gx, gy = np.meshgrid(xs, ys)
-        blocked = shapely.contains_xy(obstacles, gx, gy) | (gx < bx0) | (gx > bx1) | (gy < by0) | (gy > by1)
-        return cls(distance_transform_edt(~blocked) * FIELD_RES, float(xs[0]), float(ys[0]))
-
-    def at(self, x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        ix = np.clip(np.round((x - self.x0) / FIELD_RES).astype(int), 0, self.values.shape[1] - 1)
-        iy = np.clip(np.round((y - self.y0) / FIELD_RES).astype(int), 0, self.values.shape[0] - 1)
-        return self.values[iy, ix]
-
 
 @numba.njit(cache=True)
-def _base_mask(yaws, xs, ys, object_free, rx, ry, phi, field, fx0, fy0, fres,
-               a_out, r_out, b_in, r_in, slack, rect, ov, oc, ocent, orad, margin, out):  # fmt: skip
-    """out[t, y, x] = 1 where the attached base clears every obstacle at each of the
-    yaws[t, :] (the cell's yaw and its half-steps either side)."""
-    for t in range(yaws.shape[0]):
+def _object_mask(xs, ys, sure, verts, counts, centres, radii, radius, ov, oc, ocent, orad, margin, field, fx0, fy0, fres, slack, out):
+    """out[t, y, x] = 0 where the object, at the cell's yaw or a half-step either side,
+    comes within `margin` of a wall; cells the field shows `sure` are free at every yaw."""
+    nt = out.shape[0]
+    moved = np.empty((verts.shape[1], 2))
+    for u in range(2 * nt):
+        t1, t2 = u // 2, (u + 1) // 2 % nt
+        yaw = -math.pi + u * math.pi / nt
         for iy in range(ys.shape[0]):
             for ix in range(xs.shape[0]):
-                out[t, iy, ix] = object_free[t, iy, ix]
-        for k in range(yaws.shape[1]):
-            _base_mask_at(t, yaws[t, k], xs, ys, rx, ry, phi, field, fx0, fy0, fres,
-                          a_out, r_out, b_in, r_in, slack, rect, ov, oc, ocent, orad, margin, out)  # fmt: skip
+                if sure[iy, ix] or not (out[t1, iy, ix] or out[t2, iy, ix]):
+                    continue
+                if body_hits(verts, counts, centres, radii, radius, xs[ix], ys[iy], yaw, ov, oc, ocent, orad, margin, field, fx0, fy0, fres, slack, moved):
+                    out[t1, iy, ix] = out[t2, iy, ix] = 0
 
 
 @numba.njit(cache=True)
-def _base_mask_at(t, yaw, xs, ys, rx, ry, phi, field, fx0, fy0, fres,
-                  a_out, r_out, b_in, r_in, slack, rect, ov, oc, ocent, orad, margin, out):  # fmt: skip
-    h, w = field.shape
+def _base_mask(xs, ys, rx, ry, phi, field, fx0, fy0, fres, a_out, r_out, b_in, r_in, slack, under, rect, ov, oc, ocent, orad, margin, out):  # fmt: skip
+    """out[t, y, x] (the object's mask on entry) = 0 where the attached base, at the
+    cell's yaw or a half-step either side, comes within `margin` of an obstacle."""
+    nt = out.shape[0]
+    for u in range(2 * nt):
+        _base_mask_at(u // 2, (u + 1) // 2 % nt, -math.pi + u * math.pi / nt, xs, ys, rx, ry, phi, field, fx0, fy0, fres,
+                      a_out, r_out, b_in, r_in, slack, under, rect, ov, oc, ocent, orad, margin, out)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _base_mask_at(t1, t2, yaw, xs, ys, rx, ry, phi, field, fx0, fy0, fres,
+                  a_out, r_out, b_in, r_in, slack, under, rect, ov, oc, ocent, orad, margin, out):  # fmt: skip
+    """One yaw sample, shared by cells t1 and t2 (the same cell at its centre yaw)."""
     moved = np.empty((4, 2))
     c, s = np.cos(yaw), np.sin(yaw)
     psi = yaw + phi
     cp, sp = np.cos(psi), np.sin(psi)
     ox, oy = c * rx - s * ry, s * rx + c * ry
+    clear, hit = r_out + margin + slack, r_in - under
+    step = xs[1] - xs[0] if xs.shape[0] > 1 else 1.0
     for iy in range(ys.shape[0]):
+        # the field is 1-Lipschitz: a cell far inside the clear (blocked) range settles the
+        # next cells along the row, as far as one step each uses up of the excess
+        clear_to, blocked_to = -1, -1
         for ix in range(xs.shape[0]):
-            if not out[t, iy, ix]:
+            if ix <= blocked_to:
+                out[t1, iy, ix] = out[t2, iy, ix] = 0
+                continue
+            if ix <= clear_to or not (out[t1, iy, ix] or out[t2, iy, ix]):
                 continue
             X, Y = xs[ix] + ox, ys[iy] + oy
-            lo_out, lo_in = 1e9, 1e9
-            for sign in (-1.0, 1.0):
-                for off, is_out in ((a_out, True), (b_in, False)):
-                    px, py = X + sign * off * cp, Y + sign * off * sp
-                    jx = int(round((px - fx0) / fres))
-                    jy = int(round((py - fy0) / fres))
-                    d = field[jy, jx] if 0 <= jx < w and 0 <= jy < h else 0.0
-                    if is_out:
-                        lo_out = min(lo_out, d)
-                    else:
-                        lo_in = min(lo_in, d)
-            if lo_out > r_out + margin + slack:
+            d_out = min(field_at(field, fx0, fy0, fres, X + a_out * cp, Y + a_out * sp),
+                        field_at(field, fx0, fy0, fres, X - a_out * cp, Y - a_out * sp))  # fmt: skip
+            if d_out > clear:
+                clear_to = ix + int(math.ceil((d_out - clear) / step)) - 1
                 continue
-            if lo_in < r_in - slack:
-                out[t, iy, ix] = 0
+            d_in = min(field_at(field, fx0, fy0, fres, X + b_in * cp, Y + b_in * sp),
+                       field_at(field, fx0, fy0, fres, X - b_in * cp, Y - b_in * sp))  # fmt: skip
+            if d_in < hit:
+                out[t1, iy, ix] = out[t2, iy, ix] = 0
+                blocked_to = ix + int(math.ceil((hit - d_in) / step)) - 1
                 continue
             for v in range(4):
                 moved[v, 0] = X + cp * rect[v, 0] - sp * rect[v, 1]
                 moved[v, 1] = Y + sp * rect[v, 0] + cp * rect[v, 1]
-            free = True
             for o in range(ov.shape[0]):
                 dx, dy = X - ocent[o, 0], Y - ocent[o, 1]
                 reach = r_out + a_out + orad[o] + margin
                 if dx * dx + dy * dy > reach * reach:
                     continue
                 if not _separated(moved, 4, ov[o], oc[o], margin):
-                    free = False
+                    out[t1, iy, ix] = out[t2, iy, ix] = 0
                     break
-            if not free:
-                out[t, iy, ix] = 0
 
 
 class FormationSpace:
     """Lattice masks of a scenario: the object's, and one per attached base offset."""
 
-    def __init__(self, scenario, lattice: Lattice, margin: float = 0.015, yaw_samples: int = 3):
-        self.scenario, self.lattice, self.margin = scenario, lattice, margin
-        # each cell stands for its yaw interval: test the centre and the half-steps either side
-        half = np.linspace(-0.5, 0.5, yaw_samples) if yaw_samples > 1 else np.zeros(1)
-        self.cell_yaws = lattice.yaws()[:, None] + half[None, :] * lattice.yaw_step
-        bounds = scenario.scene.bounds
-        walls = scenario.walls
+    def __init__(self, scenario, lattice: Lattice, object_margin: float, base_margin: float):
+        self.scenario, self.lattice = scenario, lattice
+        self.object_margin, self.base_margin = object_margin, base_margin
+        walls, bounds = scenario.walls, scenario.scene.bounds
         # the bodies and obstacles, as convex pieces (the planner's dense check uses them too)
         self.object_body = ConvexSet.from_polygons(scenario.carried_pieces())
         self.object_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes)
         self.base_body = ConvexSet.from_polygons([robot_model.footprint_polygon((0.0, 0.0, 0.0))])
-        self.table_obstacles = ConvexSet.from_polygons([t.shape for t in scenario.scene.tables])
         self.base_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes + [t.shape for t in scenario.scene.tables])
+        self.object_field = DistanceField.of(walls, bounds)
         self.base_field = DistanceField.of(shapely.union(walls, scenario.tables), bounds)
-        self.object_free = self._object_mask(DistanceField.of(walls, bounds))
+        self.object_free = self._object_mask()
         half_l, half_w = robot_model.FOOTPRINT[0] / 2, robot_model.FOOTPRINT[1] / 2
         self._rect = robot_model.FOOTPRINT_CORNERS
         # two circles covering the footprint, two inscribed in it
         self._a_out, self._r_out = half_l / 2, math.hypot(half_l / 2, half_w)
         self._b_in, self._r_in = half_l - half_w, half_w
 
-    def _object_mask(self, field: DistanceField) -> np.ndarray:
-        lat, body, walls = self.lattice, self.object_body, self.object_obstacles
+    def _object_mask(self) -> np.ndarray:
+        lat, body, walls, f = self.lattice, self.object_body, self.object_obstacles, self.object_field
         gx, gy = np.meshgrid(lat.xs(), lat.ys())
-        clear = field.at(gx, gy)
-        free = np.zeros(lat.shape, dtype=np.uint8)
-        sure = clear > body.radius + self.margin + FIELD_SLACK
-        unsure = ~sure & (clear > 0)
-        for t, yaws in enumerate(self.cell_yaws):
-            free[t][sure] = 1
-            ok = np.ones(unsure.sum(), dtype=bool)
-            for yaw in yaws:
-                poses = np.stack([gx[unsure], gy[unsure], np.full(unsure.sum(), yaw)], axis=1)
-                ok &= ~collides(body, poses, walls, self.margin)
-            free[t][unsure] = ok
+        sure = f.at(gx, gy) > body.radius + self.object_margin + FIELD_SLACK
+        free = np.ones(lat.shape, dtype=np.uint8)
+        _object_mask(lat.xs(), lat.ys(), sure, body.vertices, body.counts, body.centres, body.radii, body.radius, walls.vertices, walls.counts,
+                     walls.centres, walls.radii, self.object_margin, f.values, f.x0, f.y0, FIELD_RES, FIELD_SLACK, free)  # fmt: skip
         return free
 
     def base_mask(self, offset) -> np.ndarray:
         """Mask of object poses at which a base attached at `offset` = (x, y, yaw) in the
         object frame is clear (and the object too)."""
         lat, obs, f = self.lattice, self.base_obstacles, self.base_field
-        out = np.empty(lat.shape, dtype=np.uint8)
-        _base_mask(self.cell_yaws, lat.xs(), lat.ys(), self.object_free, float(offset[0]), float(offset[1]), float(offset[2]),
-                   f.values, f.x0, f.y0, FIELD_RES, self._a_out, self._r_out, self._b_in, self._r_in, FIELD_SLACK,
-                   self._rect, obs.vertices, obs.counts, obs.centres, obs.radii, self.margin, out)  # fmt: skip
+        out = self.object_free.copy()
+        _base_mask(lat.xs(), lat.ys(), float(offset[0]), float(offset[1]), float(offset[2]), f.values, f.x0, f.y0, FIELD_RES,
+                   self._a_out, self._r_out, self._b_in, self._r_in, FIELD_SLACK, FIELD_UNDERSTATES, self._rect, obs.vertices, obs.counts,
+                   obs.centres, obs.radii, self.base_margin, out)  # fmt: skip
         return out

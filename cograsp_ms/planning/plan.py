@@ -46,16 +46,14 @@ class Plan:
         more than max_turn between samples."""
         arms = np.linalg.norm(self.offsets[:, :2] - self.grasp_local, axis=1)
         radius = float(np.max(np.linalg.norm(self.grasp_local, axis=1) + arms))
-        pieces = []
-        for k, c in enumerate(self.path.control):
-            d = np.abs(np.diff(c, axis=0))
-            swing = np.max(d[:, 3:] * arms, axis=1)
-            speed = 3 * float(np.max(np.linalg.norm(d[:, :2], axis=1) + radius * d[:, 2] + swing))
-            turn = 3 * float(np.max(d[:, 2] + np.max(d[:, 3:], axis=1)))
-            n = max(int(math.ceil(max(speed / max_step, turn / max_turn) * 1.05)), 1)
-            pieces.append(k + np.arange(n) / n)
-        pieces.append(np.array([float(self.path.segments)]))
-        return np.concatenate(pieces)
+        d = np.abs(np.diff(self.path.control, axis=1))  # (segments, 3, dim): bounds on the derivative / 3
+        swing = np.max(d[..., 3:] * arms, axis=-1)
+        speed = 3 * np.max(np.linalg.norm(d[..., :2], axis=-1) + radius * d[..., 2] + swing, axis=1)
+        turn = 3 * np.max(d[..., 2] + np.max(d[..., 3:], axis=-1), axis=1)
+        n = np.maximum(np.ceil(np.maximum(speed / max_step, turn / max_turn) * 1.05), 1).astype(int)
+        first = np.cumsum(n) - n
+        k = np.repeat(np.arange(len(n)), n)
+        return np.append(k + (np.arange(n.sum()) - first[k]) / n[k], float(self.path.segments))
 
     def poses(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Object frames (N, 3) and base poses (N, 2, 3) at path parameters s."""

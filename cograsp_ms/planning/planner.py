@@ -19,19 +19,24 @@ Algorithm (why it is fast enough to label every pair of a scenario):
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
    first on a 2x coarser lattice whose cells are free if any of their eight fine cells
    is (optimistic, so "no coarse path" proves "no fine path" and ends most infeasible
-   pairs at an eighth of the cost), then on the fine lattice.
+   pairs at an eighth of the cost), then on the fine lattice. Its heuristic is the exact
+   cost-to-go of relaxations computed once (the object alone; each base alone in the
+   plane), so it heads for the door instead of flooding the room (search.py). The search
+   leaves the exact start pose for the nearest lattice cell that the object and both
+   bases reach in a straight, dense-checked move (bases start 2 cm from their table).
 4. Convex regions seeded automatically along the path (regions.py): free axis-aligned
    boxes in (x, y, yaw). Cubic Bezier segments, four control points each, inside their
    boxes, C1 at the joints and at rest at both ends (bezier.py).
 5. Dense exact verification: samples at most 1 cm / 1 degree apart, exact polygons
-   (the object's convex pieces and both footprints against walls, tables and the map
-   bounds, compiled separating-axis test keeping `check_margin`) and the reach annulus.
-   A path that fails is re-smoothed less; a pair is feasible only with a trajectory that
-   passes (the last resort is the lattice path itself, one straight segment per cell
-   step). If even that fails, the cells around the failing pose are blocked for this
-   pair and the search runs again (lazy collision checking, a few rounds).
-   `Plan.verify()` re-checks a plan independently with shapely (verify.py) and measures
-   its clearance.
+   (the object's convex pieces against the walls keeping `object_clearance`, both
+   footprints against walls, tables and the map bounds keeping `base_clearance`; a
+   compiled separating-axis test, which an obstacle distance field spares most samples)
+   and the reach annulus. A path that fails is re-smoothed less; a pair is feasible only
+   with a trajectory that passes (the last resort is the lattice path itself, one
+   straight segment per cell step). If even that fails, the cells around the failing pose
+   are blocked for this pair and the search runs again (lazy collision checking, a few
+   rounds). `Plan.verify()` re-checks a plan independently with shapely (verify.py) and
+   measures its clearance. The lattice masks keep each clearance plus `lattice_slack`.
 
 The fast path is a rigid formation (each base keeps its grasp-time pose relative to the
 object): the reach annulus and the formation constraint hold by construction and the
@@ -57,13 +62,14 @@ from cograsp_ms.candidates import Candidate
 from cograsp_ms.planning.bezier import through_waypoints
 from cograsp_ms.planning.collision import collides
 from cograsp_ms.planning.cspace import FormationSpace
-from cograsp_ms.planning.formation import relative_pose, swung, transform_points
+from cograsp_ms.planning.formation import compose, relative_pose, swung, transform_points
 from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.regions import grow_boxes
-from cograsp_ms.planning.search import astar, decode
+from cograsp_ms.planning.search import Workspace, astar, cost_to_go, decode
 from cograsp_ms.planning.statics import can_hold
 from cograsp_ms.planning.swing import compatible_modes, usable_modes
+from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN
 from cograsp_ms.provenance import provenance
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
@@ -77,10 +83,17 @@ class PlannerConfig:
     cell_budget: int = 2_200_000
     refine: int = 1
     """Lattice refinement factor (2 = twice the resolution in x, y and yaw)."""
-    margin: float = 0.01
-    """Clearance kept on the lattice (m)."""
-    check_margin: float = 0.005
-    """Clearance the dense check demands of every sample: room for tracking errors."""
+    object_clearance: float = 0.005
+    """Gap the dense check keeps between the carried object and the walls (m): room for
+    the object's tracking error. PROVISIONAL (the former single check margin) until the
+    executor's measured p99 object position error (benchmarks/tracking_error.py) sets it."""
+    base_clearance: float = 0.005
+    """Gap the dense check keeps between each base and the walls, the tables and (when a
+    base swings) the other base (m): room for the bases' tracking error. PROVISIONAL (the
+    former single check margin) until the executor's measured p99 base position error sets it."""
+    lattice_slack: float = 0.005
+    """The lattice masks keep each clearance plus this (m): a cell is only tested at its
+    centre, and a little extra there makes the paths through it pass the dense check."""
     goal_radius: float = 0.10
     yaw_radius: float = 1.0
     """Metres of travel one radian of formation rotation costs in the search."""
@@ -110,9 +123,13 @@ _RIGID = np.ones((1, 1), dtype=np.uint8)
 def _pooled(fine: np.ndarray) -> np.ndarray:
     """A mask (..., T, Y, X) pooled over 2x2x2 blocks with "any" (optimistic)."""
     t, y, x = (n // 2 * 2 for n in fine.shape[-3:])
-    lead = fine.shape[:-3]
-    blocks = fine[..., :t, :y, :x].reshape(*lead, t // 2, 2, y // 2, 2, x // 2, 2)
-    return blocks.max(axis=(-5, -3, -1))
+    out = fine[..., :t, :y, :x]
+    for axis in (-3, -2, -1):
+        even = [slice(None)] * out.ndim
+        odd = list(even)
+        even[axis], odd[axis] = slice(0, None, 2), slice(1, None, 2)
+        out = np.maximum(out[tuple(even)], out[tuple(odd)])
+    return out
 
 
 class TransportPlanner:
@@ -131,8 +148,11 @@ class TransportPlanner:
         self._masks: dict[int, np.ndarray] = {}
         self._modes: dict[int, np.ndarray] = {}
         self._coarse: dict = {}
+        self._heuristics: dict = {}
+        self._leaves: dict = {}
         self._single: dict[int, bool] = {}
         self._fine_only: set[int] = set()
+        self._workspace = Workspace()
 
     @cached_property
     def provenance(self) -> dict:
@@ -141,7 +161,8 @@ class TransportPlanner:
 
     @cached_property
     def space(self) -> FormationSpace:
-        return FormationSpace(self.scenario, self.lattice, self.config.margin)
+        c = self.config
+        return FormationSpace(self.scenario, self.lattice, c.object_clearance + c.lattice_slack, c.base_clearance + c.lattice_slack)
 
     @cached_property
     def fine(self) -> TransportPlanner:
@@ -173,25 +194,46 @@ class TransportPlanner:
             self._masks[i] = stack[self.unswung]  # share the memory
         return self._modes[i]
 
-    def _stack(self, i: int | None, flexible: bool) -> np.ndarray:
+    def _stack(self, i: int | None, flexible: bool, coarse: bool = False) -> np.ndarray:
+        """Candidate i's mode stack (one layer if rigid; the object's mask for None), on
+        the lattice or its 2x pooling."""
+        if coarse:
+            key = (i, flexible and i is not None)
+            if key not in self._coarse:
+                self._coarse[key] = _pooled(self._stack(i, flexible))
+            return self._coarse[key]
         if i is None:
             return self.space.object_free[None]
         return self.modes(i) if flexible else self.mask(i)[None]
+
+    def _plane_heuristic(self, i: int | None, flexible: bool, coarse: bool) -> np.ndarray:
+        """(Y, X) relaxed cost-to-go (search.py): the planar distance to the goal through the
+        cells where candidate i's stack (the object's for None) is free at some yaw and mode."""
+        key = (i, flexible and i is not None, coarse)
+        if key not in self._heuristics:
+            self._heuristics[key] = self._cost_to_go(self._stack(i, flexible, coarse).any(axis=(0, 1))[None], coarse)[0]
+        return self._heuristics[key]
+
+    def _cell_heuristic(self, coarse: bool) -> np.ndarray:
+        """(T, Y, X) relaxed cost-to-go: the object's alone through its free cells."""
+        key = ("cells", coarse)
+        if key not in self._heuristics:
+            self._heuristics[key] = self._cost_to_go(self._stack(None, False, coarse)[0], coarse)
+        return self._heuristics[key]
+
+    def _cost_to_go(self, mask: np.ndarray, coarse: bool) -> np.ndarray:
+        lat, goal, k = self.lattice, self.scenario.goal, 2 if coarse else 1
+        shift, radius = (lat.step / 2, self.config.goal_radius + lat.step * math.sqrt(2) / 2) if coarse else (0.0, self.config.goal_radius)
+        return cost_to_go(mask, goal[0], goal[1], radius, lat.x0 + shift, lat.y0 + shift, k * lat.step, k * lat.yaw_step, self.config.yaw_radius)
 
     def _start_layer(self, stack: np.ndarray) -> int:
         """The unswung layer of a mask stack: every search starts there."""
         return self.unswung if len(stack) > 1 else 0
 
-    def coarse(self, i: int | None, flexible: bool = False) -> np.ndarray:
-        """Candidate i's mode stack (the object's for None) pooled with "any"."""
-        key = (i, flexible and i is not None)
-        if key not in self._coarse:
-            self._coarse[key] = _pooled(self._stack(i, flexible))
-        return self._coarse[key]
-
     # ------------------------------------------------------------------ search
-    def _start_cell(self, masks) -> tuple[int, int, int] | None:
-        """The free lattice cell nearest the start among its 8 surrounding corners."""
+    @cached_property
+    def _start_corners(self) -> list[tuple[int, int, int]]:
+        """The lattice cells at the corners of the start pose's cell, nearest first."""
         lat, (x, y, yaw) = self.lattice, self.start
         fx, fy = (x - lat.x0) / lat.step, (y - lat.y0) / lat.step
         ft = (yaw + math.pi) / lat.yaw_step
@@ -201,20 +243,53 @@ class TransportPlanner:
                 for t in (math.floor(ft), math.ceil(ft)):
                     if 0 <= ix < lat.nx and 0 <= iy < lat.ny:
                         corners.append(((ix - fx) ** 2 + (iy - fy) ** 2 + (t - ft) ** 2, (t % lat.n_yaw, iy, ix)))
-        for _, cell in sorted(corners):
-            if all(m[cell] for m in masks):
+        return [cell for _, cell in sorted(set(corners))]
+
+    def _leaves_start(self, i: int | None) -> list[bool]:
+        """Per start corner: the straight move from the exact start pose to that cell keeps
+        the object (None) or candidate i's unswung base clear (dense check)."""
+        if i not in self._leaves:
+            lat, ok = self.lattice, []
+            for t, iy, ix in self._start_corners:
+                end = np.array([lat.x0 + ix * lat.step, lat.y0 + iy * lat.step, -math.pi + t * lat.yaw_step])
+                end[2] = self.start[2] + (end[2] - self.start[2] + math.pi) % (2 * math.pi) - math.pi
+                move = end - self.start
+                n = math.ceil(max((np.hypot(*move[:2]) + self._radius * abs(move[2])) / MAX_STEP, abs(move[2]) / MAX_TURN))
+                obj = self.start + np.linspace(0.0, 1.0, n + 1)[:, None] * move
+                bases = [] if i is None else [compose(obj, self.offsets[i])]
+                ok.append(self._collision(obj, bases)[0] is None)
+            self._leaves[i] = ok
+        return self._leaves[i]
+
+    @cached_property
+    def _radius(self) -> float:
+        """Farthest any point of the object or of a base gets from the object's centre."""
+        corner = float(np.hypot(*robot_model.FOOTPRINT)) / 2
+        return max([self.space.object_body.radius] + [float(np.hypot(*o[:2])) + corner for o in self.offsets])
+
+    def _start_cell(self, ids: tuple[int, ...], stacks) -> tuple[int, int, int] | None:
+        """The start corner nearest the start that is free in the unswung layer of every
+        stack and that the object and the bases of `ids` reach from the start pose."""
+        leaves = [self._leaves_start(None)] + [self._leaves_start(i) for i in ids]
+        for k, cell in enumerate(self._start_corners):
+            if all(s[self._start_layer(s)][cell] for s in stacks) and all(ok[k] for ok in leaves):
                 return cell
         return None
 
-    def _search(self, free, stack_a, stack_b, allowed, cell, coarse: bool = False) -> np.ndarray:
-        """A* states from `cell` with both bases unswung (fine lattice or its 2x pooling)."""
-        lat, goal = self.lattice, self.scenario.goal
-        k = 2 if coarse else 1
+    def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False, stack_b=None) -> np.ndarray:
+        """A* states from `cell` with both bases unswung, for candidates a and b (None: the
+        object alone) on the lattice or its 2x pooling; `stack_b` replaces b's masks."""
+        lat, k = self.lattice, 2 if coarse else 1
+        free = self._stack(None, False, coarse)[0]
+        stack_a = self._stack(a, flexible, coarse)
+        stack_b = self._stack(b, flexible, coarse) if stack_b is None else stack_b
         start = [min(c // k, n - 1) for c, n in zip(cell, free.shape)]
         start += [self._start_layer(stack_a), self._start_layer(stack_b)]
-        shift, radius = (lat.step / 2, self.config.goal_radius + lat.step * math.sqrt(2) / 2) if coarse else (0.0, self.config.goal_radius)
-        return astar(free, stack_a, stack_b, allowed, self.swing_costs, self.swing_costs, np.array(start), goal[0], goal[1], radius,
-                     lat.x0 + shift, lat.y0 + shift, k * lat.step, k * lat.yaw_step, self.config.yaw_radius)  # fmt: skip
+        h_plane = np.maximum(self._plane_heuristic(a, flexible, coarse), self._plane_heuristic(b, flexible, coarse))
+        epoch = self._workspace.next(len(stack_a) * len(stack_b) * free.size)
+        w = self._workspace
+        return astar(free, stack_a, stack_b, allowed, self.swing_costs, self.swing_costs, np.array(start), self._cell_heuristic(coarse),
+                     h_plane, k * lat.step, k * lat.yaw_step, self.config.yaw_radius, w.g, w.move, w.stamp, epoch)  # fmt: skip
 
     def single_feasible(self, i: int) -> bool:
         """Can candidate i's base, attached alone to the object (swinging if it must), carry
@@ -225,34 +300,36 @@ class TransportPlanner:
         return self._single[i]
 
     def _alone_reaches_goal(self, i: int) -> bool:
-        """Single-robot search on this lattice, rigid first, then swinging."""
-        free = self.space.object_free
+        """Single-robot search on this lattice, rigid first, then swinging; each on the 2x
+        pooling first (no path there proves none here, at an eighth of the cost)."""
         for flexible in (False, True) if self.flexible else (False,):
-            stack = self._stack(i, flexible)
-            cell = self._start_cell([free, stack[self._start_layer(stack)]])
-            allowed = np.ones((len(stack), 1), dtype=np.uint8)
-            if cell is not None and len(self._search(free, stack, free[None], allowed, cell)) > 0:
+            cell = self._start_cell((i,), [self._stack(None, False), self._stack(i, flexible)])
+            allowed = np.ones((len(self._stack(i, flexible)), 1), dtype=np.uint8)
+            if cell is not None and all(len(self._search(i, None, flexible, allowed, cell, coarse)) > 0 for coarse in (True, False)):
                 return True
         return False
 
     def _feasible_on_fine_lattice(self, i: int) -> bool:
         """A candidate that fails alone is handed to the fallback lattice (with all its
-        pairs) where that can help: its base starts closer to a wall or table than one
-        lattice step, a gap this lattice cannot resolve, and it gets through there."""
-        if self.config.fallback_refine <= 1:
-            return False
-        footprint = robot_model.footprint_polygon(self.candidates[i].base_pose)
-        tight = footprint.distance(self._base_obstacles) < self.lattice.step
-        if not (tight and self.fine.single_feasible(i)):
+        pairs) where that can help: its base starts wedged (`_wedged`) and it gets through
+        there."""
+        if not (self._wedged(i) and self.fine.single_feasible(i)):
             return False
         self._fine_only.add(i)
         return True
 
+    def _wedged(self, i: int) -> bool:
+        """Does candidate i's base start closer to a wall or table than one lattice step, a
+        gap this lattice cannot resolve (and is there a finer one to try)?"""
+        if self.config.fallback_refine <= 1:
+            return False
+        footprint = robot_model.footprint_polygon(self.candidates[i].base_pose)
+        return footprint.distance(self._base_obstacles) < self.lattice.step
+
     @cached_property
     def _object_reaches_goal(self) -> bool:
-        free = self.space.object_free
-        cell = self._start_cell([free])
-        return cell is not None and len(self._search(free, free[None], free[None], _RIGID, cell)) > 0
+        cell = self._start_cell((), [self._stack(None, False)])
+        return cell is not None and len(self._search(None, None, False, _RIGID, cell)) > 0
 
     @cached_property
     def _base_obstacles(self):
@@ -296,15 +373,14 @@ class TransportPlanner:
         allowed = _RIGID
         if flexible:
             allowed = compatible_modes([self.offsets[i], self.offsets[j]], [self.grasp_local[i], self.grasp_local[j]], self.betas)
-        cell = self._start_cell([free, stack_a[self._start_layer(stack_a)], stack_b[self._start_layer(stack_b)]])
+        cell = self._start_cell((i, j), [free[None], stack_a, stack_b])
         if cell is None:
             return None, Reason.NO_PATH
-        coarse = self._search(self.coarse(None)[0], self.coarse(i, flexible), self.coarse(j, flexible), allowed, cell, coarse=True)
-        if len(coarse) == 0:
+        if len(self._search(i, j, flexible, allowed, cell, coarse=True)) == 0:
             return None, Reason.NO_PATH
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):
-            states = self._search(free, stack_a, stack_b, allowed, cell)
+            states = self._search(i, j, flexible, allowed, cell, stack_b=stack_b)
             if len(states) == 0:
                 return None, reason
             plan, reason, where = self._trajectory((i, j), (free, stack_a, stack_b), states)
@@ -367,8 +443,9 @@ class TransportPlanner:
             last, where = self.dense_check(plan)
             if last is None:
                 return plan, Reason.OK, None
-        # last resort: one straight segment per lattice step, each in its two cells' box
-        configs[0] = start
+        # last resort: from the start to the first cell (the move _start_cell verified), then
+        # one straight segment per lattice step, each in its two cells' box
+        configs = np.vstack([start, configs])
         cell_lo = np.minimum(configs[:-1], configs[1:]) - half
         cell_hi = np.maximum(configs[:-1], configs[1:]) + half
         plan = Plan(pair, through_waypoints(configs, cell_lo, cell_hi, 0.0), offsets, grasp_local, list(zip(cell_lo, cell_hi)), self.provenance)
@@ -382,28 +459,37 @@ class TransportPlanner:
         reason and the configuration (object x, y, yaw, swings) of the first failing sample."""
         configs = plan.path(plan.sample())
         obj, bases = plan.placed(configs)
-        reach = np.linalg.norm(bases[:, :, :2] - transform_points(obj, plan.grasp_local), axis=2)
-        bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
+        swings = plan.swings  # a rigid formation keeps its reach and its bases apart by construction
+        if swings:
+            reach = np.linalg.norm(bases[:, :, :2] - transform_points(obj, plan.grasp_local), axis=2)
+            bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
+            if bad.any():
+                return Reason.REACH, configs[np.argmax(bad)]
+        reason, where = self._collision(obj, [bases[:, 0], bases[:, 1]])
+        if reason is None and swings:
+            space = self.space
+            bad = collides(space.base_body, relative_pose(bases[:, 0], bases[:, 1]), space.base_body, self.config.base_clearance)
+            reason, where = (Reason.BASE_BASE, int(np.argmax(bad))) if bad.any() else (None, None)
+        return (None, None) if reason is None else (reason, configs[where])
+
+    def _collision(self, obj: np.ndarray, bases: list[np.ndarray]) -> tuple[Reason | None, int | None]:
+        """The first test that fails and its first failing sample, for object poses (N, 3)
+        against the walls and base poses (N, 3) each against walls, tables and the map
+        bounds; (None, None) if all are clear by their clearances."""
+        space, c = self.space, self.config
+        bad = collides(space.object_body, obj, space.object_obstacles, c.object_clearance, space.object_field)
         if bad.any():
-            return Reason.REACH, configs[np.argmax(bad)]
-        space = self.space
-        bad = collides(space.object_body, obj, space.object_obstacles, self.config.check_margin)
-        if bad.any():
-            return Reason.OBJECT_WALL, configs[np.argmax(bad)]
+            return Reason.OBJECT_WALL, int(np.argmax(bad))
         (x0, y0), (x1, y1) = self.scenario.scene.bounds
         corners = space.base_body.vertices[0]
-        for i in range(2):
-            for obstacles, reason in ((space.object_obstacles, Reason.BASE_WALL), (space.table_obstacles, Reason.BASE_TABLE)):
-                bad = collides(space.base_body, bases[:, i], obstacles, self.config.check_margin)
-                if bad.any():
-                    return reason, configs[np.argmax(bad)]
-            world = transform_points(bases[:, i], corners)
+        for poses in bases:
+            bad = collides(space.base_body, poses, space.base_obstacles, c.base_clearance, space.base_field)
+            if bad.any():
+                first = int(np.argmax(bad))
+                wall = collides(space.base_body, poses[first], space.object_obstacles, c.base_clearance)[0]
+                return (Reason.BASE_WALL if wall else Reason.BASE_TABLE), first
+            world = transform_points(poses, corners)
             bad = (world[..., 0].min(1) < x0) | (world[..., 0].max(1) > x1) | (world[..., 1].min(1) < y0) | (world[..., 1].max(1) > y1)
             if bad.any():
-                return Reason.OUT_OF_BOUNDS, configs[np.argmax(bad)]
-        if plan.swings:  # a rigid formation keeps its bases apart by construction
-            other = relative_pose(bases[:, 0], bases[:, 1])
-            bad = collides(space.base_body, other, space.base_body, self.config.check_margin)
-            if bad.any():
-                return Reason.BASE_BASE, configs[np.argmax(bad)]
+                return Reason.OUT_OF_BOUNDS, int(np.argmax(bad))
         return None, None

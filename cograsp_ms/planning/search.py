@@ -7,13 +7,61 @@ at fixed yaw and one yaw step either way (wrapping), all at fixed modes, plus on
 robot's swing to the neighbouring mode in place (allowed if the new mode is free there
 and the two modes keep the bases apart). Cost: planar length plus `yaw_radius` times the
 turned angle (the arc a point that far from the object centre sweeps) plus the swing's
-cost. Heuristic: planar distance to the goal disc (admissible).
+cost.
+
+Heuristic: the exact cost of the search relaxed to the object alone (`cost_to_go` of the
+object's mask, one Dijkstra per scenario), and relaxed further to the plane for each
+robot (the 8-connected distance through the cells where its mask is free at some yaw
+and mode, one small Dijkstra per candidate); the larger of them. Both are consistent,
+follow the walls and doors instead of the straight line (a search that must leave its
+room through a door no longer floods the room first, nor one that must turn the object
+to pass it), and a start they cannot reach ends the search at
+once. The search's arrays live in a `Workspace` reused across searches: stamps mark the
+states a search has touched, so nothing of the size of the state space is cleared or
+allocated per search.
 """
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+
+_DX = np.array([1, -1, 0, 0, 1, 1, -1, -1, 0, 0, 0, 0, 0, 0])
+_DY = np.array([0, 0, 1, -1, 1, -1, 1, -1, 0, 0, 0, 0, 0, 0])
+_DT = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, -1, 0, 0, 0, 0])
+_DA = np.array([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, -1, 0, 0])
+_DB = np.array([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, -1])
+_START = 255
+"""Move code of the start state (no parent)."""
+_TIE = 1e-6
+"""Among states of (nearly) equal f, the one nearer the goal is expanded first: many
+orders of the same moves cost the same, and the search need not try them all."""
+
+
+class Workspace:
+    """The per-state arrays of the search (cost, the move that reached the state, stamp),
+    kept across searches and grown on demand."""
+
+    def __init__(self):
+        self.g = np.empty(0, dtype=np.float32)
+        self.move = np.empty(0, dtype=np.uint8)
+        self.stamp = np.zeros(0, dtype=np.uint16)
+        self.epoch = 0
+
+    def next(self, states: int) -> int:
+        """The epoch of a new search over `states` states: stamp 2 * epoch marks a state
+        reached by it, 2 * epoch + 1 one it has expanded."""
+        if len(self.stamp) < states:
+            self.g = np.empty(states, dtype=np.float32)
+            self.move = np.empty(states, dtype=np.uint8)
+            self.stamp = np.zeros(states, dtype=np.uint16)
+            self.epoch = 0
+        self.epoch += 1
+        if 2 * self.epoch + 1 > np.iinfo(np.uint16).max:
+            self.stamp[:] = 0
+            self.epoch = 1
+        return self.epoch
+
 
 @numba.njit(cache=True)
 def _push(keys, vals, size, key, val):
@@ -51,85 +99,6 @@ def _pop(keys, vals, size):
 
 
 @numba.njit(cache=True)
-def astar(free, modes_a, modes_b, allowed, swing_a, swing_b, start, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_radius):
-    """Flat state indices of a path from `start` (t, iy, ix, mode_a, mode_b) to any cell
-    within `goal_radius` of the goal point, or an empty array. `free` (T, Y, X) is the
-    object's mask, `modes_a`/`modes_b` (K, T, Y, X) the robots' per-mode masks, `allowed`
-    (Ka, Kb) the mode pairs that keep the bases apart, `swing_a[m]`/`swing_b[m]` the cost
-    of swinging between modes m and m + 1. A state index is
-    ((mode_a * Kb + mode_b) * T + t) * Y * X + iy * X + ix."""
-    nt, ny, nx = free.shape
-    ka, kb = modes_a.shape[0], modes_b.shape[0]
-    layer = nt * ny * nx
-    n = ka * kb * layer
-    g = np.full(n, np.inf, dtype=np.float32)
-    parent = np.full(n, -1, dtype=np.int32)  # states fit: at most 25 modes x 2.2M cells x 8 (reference)
-    closed = np.zeros(n, dtype=np.uint8)
-    keys = np.empty(1 << 16)
-    vals = np.empty(1 << 16, dtype=np.int64)
-    empty = np.empty(0, dtype=np.int64)
-    t0, y0i, x0i, a0, b0 = start
-    if not (free[t0, y0i, x0i] and modes_a[a0, t0, y0i, x0i] and modes_b[b0, t0, y0i, x0i] and allowed[a0, b0]):
-        return empty
-    s = ((a0 * kb + b0) * nt + t0) * ny * nx + y0i * nx + x0i
-    g[s] = 0.0
-    size = _push(keys, vals, 0, 0.0, s)
-    dxs = np.array([1, -1, 0, 0, 1, 1, -1, -1, 0, 0, 0, 0, 0, 0])
-    dys = np.array([0, 0, 1, -1, 1, -1, 1, -1, 0, 0, 0, 0, 0, 0])
-    dts = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, -1, 0, 0, 0, 0])
-    das = np.array([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, -1, 0, 0])
-    dbs = np.array([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, -1])
-    diagonal = step * 1.41421356
-    costs = np.array([step, step, step, step, diagonal, diagonal, diagonal, diagonal,
-                      yaw_radius * yaw_step, yaw_radius * yaw_step, 0.0, 0.0, 0.0, 0.0])  # fmt: skip
-    while size > 0:
-        _, cur, size = _pop(keys, vals, size)
-        if closed[cur]:
-            continue
-        closed[cur] = 1
-        pair = cur // layer
-        ma, mb = pair // kb, pair % kb
-        t = (cur // (ny * nx)) % nt
-        iy = (cur // nx) % ny
-        ix = cur % nx
-        px, py = x0 + ix * step, y0 + iy * step
-        if (px - goal_x) ** 2 + (py - goal_y) ** 2 <= goal_radius * goal_radius:
-            length = 0
-            c = cur
-            while c != -1:
-                length += 1
-                c = parent[c]
-            path = np.empty(length, dtype=np.int64)
-            c = cur
-            for k in range(length - 1, -1, -1):
-                path[k] = c
-                c = parent[c]
-            return path
-        for k in range(14):
-            jx, jy, jt, ja, jb = ix + dxs[k], iy + dys[k], (t + dts[k]) % nt, ma + das[k], mb + dbs[k]
-            if jx < 0 or jy < 0 or jx >= nx or jy >= ny or ja < 0 or jb < 0 or ja >= ka or jb >= kb:
-                continue
-            nxt = ((ja * kb + jb) * nt + jt) * ny * nx + jy * nx + jx
-            if closed[nxt] or not (free[jt, jy, jx] and modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
-                continue
-            cost = costs[k]
-            if das[k] != 0:
-                cost = swing_a[min(ma, ja)]
-            elif dbs[k] != 0:
-                cost = swing_b[min(mb, jb)]
-            cand = g[cur] + cost
-            if cand < g[nxt]:
-                g[nxt] = cand
-                parent[nxt] = cur
-                qx, qy = x0 + jx * step, y0 + jy * step
-                h = max(np.sqrt((qx - goal_x) ** 2 + (qy - goal_y) ** 2) - goal_radius, 0.0)
-                if size >= keys.shape[0]:
-                    keys, vals = _grown(keys, vals)
-                size = _push(keys, vals, size, cand + h, nxt)
-    return empty
-
-
-@numba.njit(cache=True)
 def _grown(keys, vals):
     """The heap's arrays at twice the capacity (it grows with the search, not the lattice)."""
     bigger_keys = np.empty(2 * keys.shape[0])
@@ -137,6 +106,136 @@ def _grown(keys, vals):
     bigger_keys[: keys.shape[0]] = keys
     bigger_vals[: vals.shape[0]] = vals
     return bigger_keys, bigger_vals
+
+
+@numba.njit(cache=True)
+def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_radius):
+    """(T, Y, X) float32: the cost of the cheapest path through `free` cells (planar moves
+    and yaw steps, costed as in `astar`) from each cell to one within `goal_radius` of
+    the goal point; inf where there is none. With a (1, Y, X) mask it is the planar
+    distance through the cells free at some yaw."""
+    nt, ny, nx = free.shape
+    plane = ny * nx
+    dist = np.full((nt, ny, nx), np.inf, dtype=np.float32)
+    keys = np.empty(1 << 14)
+    vals = np.empty(1 << 14, dtype=np.int64)
+    size = 0
+    for t in range(nt):
+        for iy in range(ny):
+            for ix in range(nx):
+                px, py = x0 + ix * step, y0 + iy * step
+                if free[t, iy, ix] and (px - goal_x) ** 2 + (py - goal_y) ** 2 <= goal_radius * goal_radius:
+                    dist[t, iy, ix] = 0.0
+                    if size >= keys.shape[0]:
+                        keys, vals = _grown(keys, vals)
+                    size = _push(keys, vals, size, 0.0, t * plane + iy * nx + ix)
+    moves = 10 if nt > 1 else 8
+    costs = np.array([step, step, step, step, step * 1.41421356, step * 1.41421356, step * 1.41421356, step * 1.41421356,
+                      yaw_radius * yaw_step, yaw_radius * yaw_step])  # fmt: skip
+    while size > 0:
+        d, cur, size = _pop(keys, vals, size)
+        t, iy, ix = cur // plane, (cur // nx) % ny, cur % nx
+        if d > dist[t, iy, ix]:
+            continue
+        for k in range(moves):
+            jx, jy, jt = ix + _DX[k], iy + _DY[k], (t + _DT[k]) % nt
+            if jx < 0 or jy < 0 or jx >= nx or jy >= ny or not free[jt, jy, jx]:
+                continue
+            nd = np.float32(d + costs[k])  # the key is the stored value, so the pop test above is exact
+            if nd < dist[jt, jy, jx]:
+                dist[jt, jy, jx] = nd
+                if size >= keys.shape[0]:
+                    keys, vals = _grown(keys, vals)
+                size = _push(keys, vals, size, nd, jt * plane + jy * nx + jx)
+    return dist
+
+
+@numba.njit(cache=True)
+def astar(free, modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, step, yaw_step, yaw_radius, g, move, stamp, epoch):
+    """Flat state indices of a path from `start` (t, iy, ix, mode_a, mode_b) to a goal
+    cell, or an empty array. `free` (T, Y, X) is the object's mask,
+    `modes_a`/`modes_b` (K, T, Y, X) the robots' per-mode masks, `allowed` (Ka, Kb) the
+    mode pairs that keep the bases apart, `swing_a[m]`/`swing_b[m]` the cost of swinging
+    between modes m and m + 1; the heuristic is the larger of `h_cell` (T, Y, X) and
+    `h_plane` (Y, X), lower bounds on the cost to go, `h_plane` a planar distance to the
+    goal disc (0 on its cells, which end the search); `g`, `move`, `stamp` and `epoch`
+    come from a Workspace. A state index is
+    ((mode_a * Kb + mode_b) * T + t) * Y * X + iy * X + ix."""
+    nt, ny, nx = free.shape
+    kb = modes_b.shape[0]
+    ka = modes_a.shape[0]
+    plane = ny * nx
+    layer = nt * plane
+    seen, done = np.uint16(2 * epoch), np.uint16(2 * epoch + 1)
+    keys = np.empty(1 << 16)
+    vals = np.empty(1 << 16, dtype=np.int64)
+    empty = np.empty(0, dtype=np.int64)
+    t0, y0i, x0i, a0, b0 = start
+    if not (free[t0, y0i, x0i] and modes_a[a0, t0, y0i, x0i] and modes_b[b0, t0, y0i, x0i] and allowed[a0, b0]):
+        return empty
+    h0 = max(h_cell[t0, y0i, x0i], h_plane[y0i, x0i])
+    if not np.isfinite(h0):
+        return empty
+    s = ((a0 * kb + b0) * nt + t0) * plane + y0i * nx + x0i
+    g[s], move[s], stamp[s] = 0.0, _START, seen
+    size = _push(keys, vals, 0, h0, s)
+    diagonal = step * 1.41421356
+    costs = np.array([step, step, step, step, diagonal, diagonal, diagonal, diagonal,
+                      yaw_radius * yaw_step, yaw_radius * yaw_step, 0.0, 0.0, 0.0, 0.0])  # fmt: skip
+    while size > 0:
+        _, cur, size = _pop(keys, vals, size)
+        if stamp[cur] == done:
+            continue
+        stamp[cur] = done
+        pair = cur // layer
+        ma, mb = pair // kb, pair % kb
+        t = (cur // plane) % nt
+        iy = (cur // nx) % ny
+        ix = cur % nx
+        if h_plane[iy, ix] == 0.0:
+            return _path(cur, move, nt, ny, nx, kb)
+        for k in range(14):
+            jx, jy, jt, ja, jb = ix + _DX[k], iy + _DY[k], (t + _DT[k]) % nt, ma + _DA[k], mb + _DB[k]
+            if jx < 0 or jy < 0 or jx >= nx or jy >= ny or ja < 0 or jb < 0 or ja >= ka or jb >= kb:
+                continue
+            nxt = ((ja * kb + jb) * nt + jt) * plane + jy * nx + jx
+            h = max(h_cell[jt, jy, jx], h_plane[jy, jx])
+            if stamp[nxt] == done or not np.isfinite(h):
+                continue
+            if not (free[jt, jy, jx] and modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
+                continue
+            cost = costs[k]
+            if _DA[k] != 0:
+                cost = swing_a[min(ma, ja)]
+            elif _DB[k] != 0:
+                cost = swing_b[min(mb, jb)]
+            cand = g[cur] + cost
+            if stamp[nxt] != seen or cand < g[nxt]:
+                g[nxt], move[nxt], stamp[nxt] = cand, k, seen
+                if size >= keys.shape[0]:
+                    keys, vals = _grown(keys, vals)
+                size = _push(keys, vals, size, cand + h * (1.0 + _TIE), nxt)
+    return empty
+
+
+@numba.njit(cache=True)
+def _path(goal, move, nt, ny, nx, kb):
+    """States from the start to `goal`, walking the recorded moves backwards."""
+    plane, layer = ny * nx, nt * ny * nx
+    states = [goal]
+    cur = goal
+    while move[cur] != _START:
+        k = move[cur]
+        pair = cur // layer
+        ma, mb = pair // kb - _DA[k], pair % kb - _DB[k]
+        t = ((cur // plane) % nt - _DT[k]) % nt
+        iy, ix = (cur // nx) % ny - _DY[k], cur % nx - _DX[k]
+        cur = ((ma * kb + mb) * nt + t) * plane + iy * nx + ix
+        states.append(cur)
+    path = np.empty(len(states), dtype=np.int64)
+    for k in range(len(states)):
+        path[k] = states[len(states) - 1 - k]
+    return path
 
 
 def decode(states: np.ndarray, shape: tuple[int, int, int], modes_b: int) -> tuple[np.ndarray, ...]:
