@@ -14,6 +14,8 @@ from cograsp_ms.scenario import Scenario, yaw_grid
 from conftest import closing
 
 SCENES = ["train_a", "train_b", "eval", "lab"]
+TIGHT_SCENES = ["tight_door", "tight_corner", "l_corridor"]
+"""Checked for validity with every object; the rest of this file builds the four above."""
 OBJECTS = ["long_bar", "rect_panel", "t_panel", "triangle", "asym_panel", "lab_bar", "l_panel"]
 
 
@@ -25,7 +27,7 @@ def make(**kw):
 
 def test_every_shipped_scenario_is_valid():
     objects = [specs.load_object(obj) for obj in OBJECTS]  # each spec file read once
-    for scene in SCENES:
+    for scene in SCENES + TIGHT_SCENES:
         spec = specs.load_scene(scene)
         for obj in objects:
             for table in range(len(spec.tables)):
