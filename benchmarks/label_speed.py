@@ -9,12 +9,14 @@ covers candidates, the shared C-space masks, every pair's screening/search and t
 trajectory synthesis and dense verification of every feasible pair; per pair it is divided
 by the m (m - 1) ordered pairs. "cpu_seconds" is the process's CPU time, which other
 processes sharing the core do not inflate as they do the wall time.
-Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight]
+--clearances OBJECT BASE plans with those clearances (m) instead of the configured ones.
+Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight] [--clearances OBJECT BASE]
 """
 
 import argparse
 import json
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -33,7 +35,9 @@ def main():
     parser.add_argument("--scenarios", type=int, default=6)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tight", action="store_true", help="label the tight scenes instead of the training ones")
+    parser.add_argument("--clearances", type=float, nargs=2, metavar=("OBJECT", "BASE"), help="object and base clearance (m)")
     args = parser.parse_args()
+    config = FAST if args.clearances is None else replace(FAST, object_clearance=args.clearances[0], base_clearance=args.clearances[1])
     rng = np.random.default_rng(args.seed)
     rows = []
     for k in range(args.scenarios):
@@ -46,7 +50,7 @@ def main():
         start, cpu = time.perf_counter(), time.process_time()
         scenario = Scenario.load(scene, obj, table, yaw)
         candidates = grasp_candidates(scenario)
-        labels = FeasibilityOracle(scenario, candidates=candidates).label_all()
+        labels = FeasibilityOracle(scenario, config, candidates).label_all()
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
         m = len(candidates)
         pairs = m * (m - 1)
@@ -65,7 +69,7 @@ def main():
         "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
         "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
         "per_scenario": rows,
-        "provenance": provenance(planner_config=FAST, seed=args.seed, tight=args.tight),
+        "provenance": provenance(planner_config=config, seed=args.seed, tight=args.tight),
     }))
 
 

@@ -8,16 +8,19 @@ entries and samples pairs among those that need planning (different handles, bas
 overlapping at the grasp, grasps that can hold the object): an equal share per scenario,
 topped up from the others where a scenario has too few (`sample_pairs`, which
 execute_agreement.py reuses). Prints one JSON object with, per half, the agreement, the
-disagreements both ways with their reasons, and how many pairs needed a swing.
-Run: .venv/bin/python benchmarks/reference_agreement.py [--pairs 150] [--seed 0] [--tight | --shipped]
+disagreements both ways with their reasons, and how many pairs needed a swing; each
+scenario's progress goes to stderr as it is done.
+--clearances OBJECT BASE plans both with those clearances (m) instead of the configured ones.
+Run: .venv/bin/python benchmarks/reference_agreement.py [--pairs 150] [--seed 0] [--tight | --shipped] [--clearances OBJECT BASE]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import sys
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
@@ -78,14 +81,14 @@ def sample_pairs(entries, n_pairs: int, rng: np.random.Generator, config: Planne
     return draws
 
 
-def compare(draws: list[Draw]) -> dict:
+def compare(draws: list[Draw], reference_config: PlannerConfig = REFERENCE) -> dict:
     """Fast against reference on every sampled pair, one scenario's lattices at a time (the
     reference's are 8x larger): `draws` is emptied as it goes."""
     rows, scenarios, start = [], [], time.perf_counter()
     while draws:
         d = draws.pop(0)
         scenarios.append([d.scenario.scene.name, d.scenario.obj.name, d.scenario.table, round(d.scenario.yaw, 4), len(d.pairs)])
-        reference = TransportPlanner(d.scenario, d.candidates, REFERENCE)
+        reference, first = TransportPlanner(d.scenario, d.candidates, reference_config), len(rows)
         for i, j in d.pairs:
             fast, fast_reason = d.planner.plan(i, j)
             ref, ref_reason = reference.plan(i, j)
@@ -94,6 +97,8 @@ def compare(draws: list[Draw]) -> dict:
                              fast_reason=fast_reason, reference_reason=ref_reason,
                              fallback=d.planner.on_fine_lattice(i) or d.planner.on_fine_lattice(j),
                              fast_clearance_m=None if fast is None else round(fast.verify(d.scenario).min_clearance_m, 4)))  # fmt: skip
+        print(json.dumps(dict(scenario=scenarios[-1], seconds=round(time.perf_counter() - start, 1),
+                              disagreements=[r["pair"] for r in rows[first:] if r["fast"] != r["reference"]])), file=sys.stderr, flush=True)  # fmt: skip
     fast_only = [r for r in rows if r["fast"] and not r["reference"]]
     ref_only = [r for r in rows if r["reference"] and not r["fast"]]
     return {
@@ -117,13 +122,16 @@ def main():
     only = parser.add_mutually_exclusive_group()
     only.add_argument("--tight", action="store_true", help="the tight half only")
     only.add_argument("--shipped", action="store_true", help="the shipped half only")
+    parser.add_argument("--clearances", type=float, nargs=2, metavar=("OBJECT", "BASE"), help="object and base clearance (m)")
     args = parser.parse_args()
+    clearances = {} if args.clearances is None else dict(object_clearance=args.clearances[0], base_clearance=args.clearances[1])
+    fast, reference = replace(FAST, **clearances), replace(REFERENCE, **clearances)
     # each half has its own generator, so a half samples the same pairs whether or not the other runs
     halves = {"tight": (TIGHT, np.random.default_rng([args.seed, 1])), "shipped": (SHIPPED, np.random.default_rng(args.seed))}
     if args.tight or args.shipped:
         halves = {k: v for k, v in halves.items() if (k == "tight") == args.tight}
-    out = {name: compare(sample_pairs(entries, args.pairs, rng)) for name, (entries, rng) in halves.items()}
-    out["provenance"] = provenance(fast_config=asdict(FAST), reference_config=asdict(REFERENCE), seed=args.seed, pairs_per_half=args.pairs)
+    out = {name: compare(sample_pairs(entries, args.pairs, rng, fast), reference) for name, (entries, rng) in halves.items()}
+    out["provenance"] = provenance(fast_config=asdict(fast), reference_config=asdict(reference), seed=args.seed, pairs_per_half=args.pairs)
     print(json.dumps(out))
 
 

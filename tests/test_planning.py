@@ -174,6 +174,25 @@ def test_candidates_wedged_at_the_start_are_planned_on_the_finer_lattice(tmp_pat
     assert coarse_only.plan(j, k) == (None, "single_robot_blocked")
 
 
+def test_pairs_that_swing_through_a_corridor_are_planned_on_the_finer_lattice(tmp_path):
+    """A 0.9 m corridor with a turn: the bar's formation gets through only swinging, with about
+    a centimetre to spare, which this lattice does not resolve; the pair is planned on the
+    lattice twice as fine, and without that fallback it is labelled infeasible."""
+    scenario = Scenario.load("l_corridor", "lab_bar", 1, 0)
+    oracle = FeasibilityOracle(scenario)
+    planner, m = oracle.planner, len(oracle.candidates)
+    swinging = [k for k in range(m) if planner.swings_alone(k)]
+    assert swinging
+    pairs = [(i, j) for i in swinging for j in range(m) if planner.screen(i, j) is None]
+    plan = next(p for p in (oracle.plan(i, j)[0] for i, j in pairs) if p is not None)
+    assert plan.swings and plan.verify(scenario).ok
+    out = tmp_path / "corridor.json"
+    timed(plan).write(out)
+    assert check_trajectory_file(out, ASSET_DIR / "scenes" / "l_corridor.json", ASSET_DIR / "objects" / "lab_bar.json") == []
+    coarse_only = FeasibilityOracle(scenario, PlannerConfig(fallback_refine=1), candidates=oracle.candidates)
+    assert coarse_only.plan(*plan.pair)[0] is None
+
+
 @pytest.mark.parametrize("scene,obj,table,yaw", [("lab", "lab_bar", 0, 0), ("train_a", "long_bar", 2, 5), ("train_b", "rect_panel", 1, 17)])
 def test_trajectory_files_pass_an_independent_check(tmp_path, scene, obj, table, yaw):
     scenario = Scenario.load(scene, obj, table, yaw)

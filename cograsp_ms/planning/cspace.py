@@ -102,42 +102,74 @@ def _base_mask_at(t1, t2, yaw, xs, ys, rx, ry, phi, field, fx0, fy0, fres,
                     break
 
 
-class FormationSpace:
-    """Lattice masks of a scenario: the object's, and one per attached base offset."""
+def refined(coarse: np.ndarray, shape: tuple[int, int, int], factor: int) -> np.ndarray:
+    """A (T, Y, X) mask carried over to the lattice `factor` times finer (Lattice.covering
+    of the same bounds): a fine cell is free where the coarse cells on either side of it
+    along each axis all are (yaw wraps, the map's edge clamps)."""
+    out = coarse
+    for axis, n in enumerate(shape):
+        k = np.arange(n)
+        if axis == 0:  # fine yaw t sits at coarse t / factor
+            pos, size = k / factor, coarse.shape[0]
+            lo, hi = np.floor(pos).astype(int) % size, np.ceil(pos).astype(int) % size
+        else:  # fine node k at (k + 1) / factor - 1 coarse steps from the first coarse node
+            pos, size = (k + 1) / factor - 1, coarse.shape[axis]
+            lo, hi = np.clip(np.floor(pos), 0, size - 1).astype(int), np.clip(np.ceil(pos), 0, size - 1).astype(int)
+        out = np.take(out, lo, axis=axis) & np.take(out, hi, axis=axis)
+    return out
 
-    def __init__(self, scenario, lattice: Lattice, object_margin: float, base_margin: float):
+
+class FormationSpace:
+    """Lattice masks of a scenario: the object's, and one per attached base offset.
+
+    A fallback lattice refines only part of the map: given the `coarser` space, its masks
+    are computed within `window` (planar slices) and carried over from the coarser ones
+    elsewhere (`object_outside` here, `outside` of each base mask); bodies, obstacles and
+    distance fields are the coarser space's."""
+
+    def __init__(self, scenario, lattice: Lattice, object_margin: float, base_margin: float, coarser=None, window=None, object_outside=None):
         self.scenario, self.lattice = scenario, lattice
         self.object_margin, self.base_margin = object_margin, base_margin
-        walls, bounds = scenario.walls, scenario.scene.bounds
-        # the bodies and obstacles, as convex pieces (the planner's dense check uses them too)
-        self.object_body = ConvexSet.from_polygons(scenario.carried_pieces())
-        self.object_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes)
-        self.base_body = ConvexSet.from_polygons([robot_model.footprint_polygon((0.0, 0.0, 0.0))])
-        self.base_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes + [t.shape for t in scenario.scene.tables])
-        self.object_field = DistanceField.of(walls, bounds)
-        self.base_field = DistanceField.of(shapely.union(walls, scenario.tables), bounds)
-        self.object_free = self._object_mask()
+        self.window = (slice(None), slice(None)) if window is None else window
+        if coarser is None:
+            walls, bounds = scenario.walls, scenario.scene.bounds
+            # the bodies and obstacles, as convex pieces (the planner's dense check uses them too)
+            self.object_body = ConvexSet.from_polygons(scenario.carried_pieces())
+            self.object_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes)
+            self.base_body = ConvexSet.from_polygons([robot_model.footprint_polygon((0.0, 0.0, 0.0))])
+            self.base_obstacles = ConvexSet.from_polygons(scenario.scene.wall_shapes + [t.shape for t in scenario.scene.tables])
+            self.object_field = DistanceField.of(walls, bounds)
+            self.base_field = DistanceField.of(shapely.union(walls, scenario.tables), bounds)
+        else:
+            for name in ("object_body", "object_obstacles", "base_body", "base_obstacles", "object_field", "base_field"):
+                setattr(self, name, getattr(coarser, name))
+        self.object_free = self._object_mask(object_outside)
         half_l, half_w = robot_model.FOOTPRINT[0] / 2, robot_model.FOOTPRINT[1] / 2
         self._rect = robot_model.FOOTPRINT_CORNERS
         # two circles covering the footprint, two inscribed in it
         self._a_out, self._r_out = half_l / 2, math.hypot(half_l / 2, half_w)
         self._b_in, self._r_in = half_l - half_w, half_w
 
-    def _object_mask(self) -> np.ndarray:
+    def _object_mask(self, outside) -> np.ndarray:
         lat, body, walls, f = self.lattice, self.object_body, self.object_obstacles, self.object_field
-        gx, gy = np.meshgrid(lat.xs(), lat.ys())
+        wy, wx = self.window
+        xs, ys = lat.xs()[wx], lat.ys()[wy]
+        gx, gy = np.meshgrid(xs, ys)
         sure = f.at(gx, gy) > body.radius + self.object_margin + FIELD_SLACK
-        free = np.ones(lat.shape, dtype=np.uint8)
-        _object_mask(lat.xs(), lat.ys(), sure, body.vertices, body.counts, body.centres, body.radii, body.radius, walls.vertices, walls.counts,
-                     walls.centres, walls.radii, self.object_margin, f.values, f.x0, f.y0, FIELD_RES, FIELD_SLACK, free)  # fmt: skip
+        free = np.ones(lat.shape, dtype=np.uint8) if outside is None else outside.copy()
+        free[:, wy, wx] = 1
+        _object_mask(xs, ys, sure, body.vertices, body.counts, body.centres, body.radii, body.radius, walls.vertices, walls.counts,
+                     walls.centres, walls.radii, self.object_margin, f.values, f.x0, f.y0, FIELD_RES, FIELD_SLACK, free[:, wy, wx])  # fmt: skip
         return free
 
-    def base_mask(self, offset) -> np.ndarray:
+    def base_mask(self, offset, outside=None) -> np.ndarray:
         """Mask of object poses at which a base attached at `offset` = (x, y, yaw) in the
-        object frame is clear (and the object too)."""
+        object frame is clear (and the object too); `outside` the window."""
         lat, obs, f = self.lattice, self.base_obstacles, self.base_field
-        out = self.object_free.copy()
-        _base_mask(lat.xs(), lat.ys(), float(offset[0]), float(offset[1]), float(offset[2]), f.values, f.x0, f.y0, FIELD_RES,
+        wy, wx = self.window
+        out = self.object_free.copy() if outside is None else outside & self.object_free
+        out[:, wy, wx] = self.object_free[:, wy, wx]
+        _base_mask(lat.xs()[wx], lat.ys()[wy], float(offset[0]), float(offset[1]), float(offset[2]), f.values, f.x0, f.y0, FIELD_RES,
                    self._a_out, self._r_out, self._b_in, self._r_in, FIELD_SLACK, FIELD_UNDERSTATES, self._rect, obs.vertices, obs.counts,
-                   obs.centres, obs.radii, self.base_margin, out)  # fmt: skip
+                   obs.centres, obs.radii, self.base_margin, out[:, wy, wx])  # fmt: skip
         return out

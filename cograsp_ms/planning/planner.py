@@ -14,8 +14,9 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    Those m searches are shared by all m^2 pairs; most infeasible pairs stop here. A
    candidate that fails alone although the object alone gets through, and whose base
    starts closer to a wall or table than one lattice step, is tried again on a lattice
-   twice as fine (built only when a scenario needs it: bases wedged between a table and
-   a wall); if it passes there its pairs are planned on that lattice.
+   twice as fine near the start (`fine_start`: built only when a scenario needs it, its
+   own masks only within FALLBACK_WINDOW of the start, this lattice's elsewhere: bases
+   wedged between a table and a wall); if it passes there its pairs are planned on it.
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
    first on a 2x coarser lattice whose cells are free if any of their eight fine cells
    is (optimistic, so "no coarse path" proves "no fine path" and ends most infeasible
@@ -45,7 +46,10 @@ refinement that lets each base swing about its handle (swing.py): the same searc
 (swing mode of base 0, swing mode of base 1, object cell), one mask per candidate and
 mode, each swing costing `swing_weight` (the paper's w_F) times its arc, so the
 formation flexes only where it must. The path then carries both swing angles as two more
-Bezier coordinates and the dense check adds base against base.
+Bezier coordinates and the dense check adds base against base. Where swinging formations
+squeeze through (a 0.9 m corridor with a turn), a centimetre decides: a pair that fails
+here although each of its candidates gets through alone, one of them only by swinging, is
+searched again on the lattice twice as fine everywhere (`fine`).
 """
 
 from __future__ import annotations
@@ -61,7 +65,7 @@ from cograsp_ms import robot_model
 from cograsp_ms.candidates import Candidate
 from cograsp_ms.planning.bezier import through_waypoints
 from cograsp_ms.planning.collision import collides
-from cograsp_ms.planning.cspace import FormationSpace
+from cograsp_ms.planning.cspace import FormationSpace, refined
 from cograsp_ms.planning.formation import compose, relative_pose, swung, transform_points
 from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.plan import Plan
@@ -118,6 +122,9 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
+FALLBACK_WINDOW = 0.6
+"""The fallback lattice is finer for object positions within this of the start (m, in x
+and y): where bases start wedged between tables and walls."""
 
 
 def _pooled(fine: np.ndarray) -> np.ndarray:
@@ -135,8 +142,13 @@ def _pooled(fine: np.ndarray) -> np.ndarray:
 class TransportPlanner:
     """Plans pairs of one scenario's candidates; masks are built lazily and shared."""
 
-    def __init__(self, scenario: Scenario, candidates: list[Candidate], config: PlannerConfig = FAST):
+    def __init__(self, scenario: Scenario, candidates: list[Candidate], config: PlannerConfig = FAST,
+                 parent: TransportPlanner | None = None, window: tuple[slice, slice] | None = None):  # fmt: skip
         self.scenario, self.candidates, self.config = scenario, candidates, config
+        self.parent, self.window = parent, window
+        """A fallback planner (`fine`, `fine_start`) knows the planner it stands in for; with
+        a `window` (planar slices of cells) its masks are its own only there and carried
+        over from the parent's elsewhere."""
         self.lattice = Lattice.covering(scenario.scene.bounds, config.planar_cells, config.cell_budget, config.refine)
         self.start = np.array(scenario.start_pose, dtype=float)
         self.offsets = [relative_pose(self.start, c.base_pose) for c in candidates]
@@ -152,6 +164,7 @@ class TransportPlanner:
         self._leaves: dict = {}
         self._single: dict[int, bool] = {}
         self._fine_only: set[int] = set()
+        self._swings_alone: set[int] = set()
         self._workspace = Workspace()
 
     @cached_property
@@ -162,13 +175,34 @@ class TransportPlanner:
     @cached_property
     def space(self) -> FormationSpace:
         c = self.config
-        return FormationSpace(self.scenario, self.lattice, c.object_clearance + c.lattice_slack, c.base_clearance + c.lattice_slack)
+        margins = (c.object_clearance + c.lattice_slack, c.base_clearance + c.lattice_slack)
+        if self.window is None:
+            return FormationSpace(self.scenario, self.lattice, *margins)
+        coarser = self.parent.space
+        return FormationSpace(self.scenario, self.lattice, *margins, coarser, self.window, self._refined(coarser.object_free))
 
     @cached_property
     def fine(self) -> TransportPlanner:
-        """The same planner on the fallback lattice, built on first need."""
+        """The same planner on the fallback lattice, built on first need (pairs that must
+        swing through a passage this lattice cannot resolve)."""
+        return self._fallback(None)
+
+    @cached_property
+    def fine_start(self) -> TransportPlanner:
+        """The fallback lattice finer only within FALLBACK_WINDOW of the start, where bases
+        start wedged; this planner's masks carried over elsewhere (an eighth of the masks'
+        cost there)."""
+        lat, (x, y, _) = self.fine.lattice, self.start
+        ix = np.flatnonzero(np.abs(lat.xs() - x) <= FALLBACK_WINDOW)
+        iy = np.flatnonzero(np.abs(lat.ys() - y) <= FALLBACK_WINDOW)
+        return self._fallback((slice(iy[0], iy[-1] + 1), slice(ix[0], ix[-1] + 1)))
+
+    def _fallback(self, window) -> TransportPlanner:
         refine = self.config.refine * self.config.fallback_refine
-        return TransportPlanner(self.scenario, self.candidates, replace(self.config, refine=refine, fallback_refine=1))
+        return TransportPlanner(self.scenario, self.candidates, replace(self.config, refine=refine, fallback_refine=1), self, window)
+
+    def _refined(self, coarse: np.ndarray) -> np.ndarray:
+        return refined(coarse, self.lattice.shape, self.config.refine // self.parent.config.refine)
 
     @property
     def flexible(self) -> bool:
@@ -177,7 +211,8 @@ class TransportPlanner:
     def mask(self, i: int) -> np.ndarray:
         """Object poses at which candidate i's unswung base (and the object) are clear."""
         if i not in self._masks:
-            self._masks[i] = self.space.base_mask(self.offsets[i])
+            outside = None if self.window is None else self._refined(self.parent.mask(i))
+            self._masks[i] = self.space.base_mask(self.offsets[i], outside)
         return self._masks[i]
 
     def modes(self, i: int) -> np.ndarray:
@@ -189,7 +224,8 @@ class TransportPlanner:
                 if k == self.unswung:
                     stack[k] = self.mask(i)
                 elif usable[k]:
-                    stack[k] = self.space.base_mask(swung(self.offsets[i], self.grasp_local[i], beta))
+                    outside = None if self.window is None else self._refined(self.parent.modes(i)[k])
+                    stack[k] = self.space.base_mask(swung(self.offsets[i], self.grasp_local[i], beta), outside)
             self._modes[i] = stack
             self._masks[i] = stack[self.unswung]  # share the memory
         return self._modes[i]
@@ -215,10 +251,15 @@ class TransportPlanner:
         return self._heuristics[key]
 
     def _cell_heuristic(self, coarse: bool) -> np.ndarray:
-        """(T, Y, X) relaxed cost-to-go: the object's alone through its free cells."""
+        """(T, Y, X) relaxed cost-to-go: the object's alone through its free cells. A fallback
+        planner runs few searches on an 8x larger lattice: it repeats the planar one."""
         key = ("cells", coarse)
         if key not in self._heuristics:
-            self._heuristics[key] = self._cost_to_go(self._stack(None, False, coarse)[0], coarse)
+            free = self._stack(None, False, coarse)[0]
+            if self.parent is not None:
+                self._heuristics[key] = np.broadcast_to(self._plane_heuristic(None, False, coarse), free.shape)
+            else:
+                self._heuristics[key] = self._cost_to_go(free, coarse)
         return self._heuristics[key]
 
     def _cost_to_go(self, mask: np.ndarray, coarse: bool) -> np.ndarray:
@@ -300,12 +341,15 @@ class TransportPlanner:
         return self._single[i]
 
     def _alone_reaches_goal(self, i: int) -> bool:
-        """Single-robot search on this lattice, rigid first, then swinging; each on the 2x
-        pooling first (no path there proves none here, at an eighth of the cost)."""
+        """Single-robot search on this lattice, rigid first, then swinging (noted in
+        `_swings_alone`); each on the 2x pooling first (no path there proves none here, at an
+        eighth of the cost)."""
         for flexible in (False, True) if self.flexible else (False,):
             cell = self._start_cell((i,), [self._stack(None, False), self._stack(i, flexible)])
             allowed = np.ones((len(self._stack(i, flexible)), 1), dtype=np.uint8)
             if cell is not None and all(len(self._search(i, None, flexible, allowed, cell, coarse)) > 0 for coarse in (True, False)):
+                if flexible:
+                    self._swings_alone.add(i)
                 return True
         return False
 
@@ -313,7 +357,7 @@ class TransportPlanner:
         """A candidate that fails alone is handed to the fallback lattice (with all its
         pairs) where that can help: its base starts wedged (`_wedged`) and it gets through
         there."""
-        if not (self._wedged(i) and self.fine.single_feasible(i)):
+        if not (self._wedged(i) and self.fine_start.single_feasible(i)):
             return False
         self._fine_only.add(i)
         return True
@@ -334,6 +378,11 @@ class TransportPlanner:
     @cached_property
     def _base_obstacles(self):
         return shapely.union(self.scenario.walls, self.scenario.tables)
+
+    def swings_alone(self, i: int) -> bool:
+        """Does candidate i get through alone only by swinging (its pairs that fail here are
+        tried on the finer lattice)?"""
+        return self.single_feasible(i) and i in self._swings_alone
 
     def on_fine_lattice(self, i: int) -> bool:
         """Was candidate i (and so every pair with it) handed to the fallback lattice?"""
@@ -360,7 +409,18 @@ class TransportPlanner:
         if reason is not None:
             return None, reason
         if self._fine_only & {i, j}:
-            return self.fine.plan(i, j)
+            return self.fine_start.plan(i, j)
+        plan, reason = self._attempts(i, j)
+        if plan is None and self.config.fallback_refine > 1 and (self.swings_alone(i) or self.swings_alone(j)):
+            # each gets through alone, one only by swinging: together they may have to swing
+            # through a passage with less room than this lattice resolves
+            fine_plan, fine_reason = self.fine._attempts(i, j)
+            if fine_plan is not None:
+                return fine_plan, fine_reason
+        return plan, reason
+
+    def _attempts(self, i: int, j: int) -> tuple[Plan | None, Reason]:
+        """The rigid formation, then (if it cannot) the swinging one."""
         plan, reason = self._attempt(i, j, flexible=False)
         if plan is None and self.flexible:
             plan, reason = self._attempt(i, j, flexible=True)
