@@ -206,7 +206,6 @@ class TransportExecutor:
             self._check(info)
         if self.reference is not None:
             self._track(*self.reference)
-        return info
 
     def _track(self, phase: str, planned_object, planned_bases):
         self.object_error = pose_delta(self._object_pose(), planned_object)
