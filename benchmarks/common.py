@@ -1,57 +1,75 @@
-"""What the execution benchmarks share: which planner-feasible pairs they run, and the
+"""What the benchmarks share: the scenes they sample, which pairs they plan or run, and the
 provenance their JSON carries so a number can be traced to the code that measured it."""
 
 from __future__ import annotations
 
-import subprocess
-from dataclasses import asdict
-from pathlib import Path
+import itertools
 
 import numpy as np
 
-import cograsp_ms
 from cograsp_ms import specs
 from cograsp_ms.oracle import FeasibilityOracle
-from cograsp_ms.planning.planner import FAST, PlannerConfig
+from cograsp_ms.planning.planner import FAST, PlannerConfig, TransportPlanner
+from cograsp_ms.provenance import provenance as package_provenance
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
 TRAINING_SCENARIOS = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar")]
-REPO = Path(__file__).resolve().parent.parent
+SHIPPED = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar"),
+           ("eval", "t_panel"), ("eval", "triangle"), ("eval", "asym_panel"), ("lab", "lab_bar"),
+           ("train_a", "long_bar"), ("eval", "triangle")]  # fmt: skip
+TIGHT = [("tight_door", "rect_panel"), ("tight_corner", "rect_panel"), ("l_corridor", "lab_bar"), ("tight_door", "l_panel"),
+         ("tight_corner", "l_panel"), ("l_corridor", "long_bar"), ("tight_door", "rect_panel"), ("tight_corner", "rect_panel"),
+         ("l_corridor", "lab_bar"), ("l_corridor", "rect_panel")]  # fmt: skip
+"""The tight scenes (assets/scenes): `tight_door`, a 0.73 m door through a 0.3 m wall, and
+`tight_corner`, a 0.73 m door through a 0.4 m wall next to a side wall, both 10 cm wider
+than rect_panel's 0.63 m across its handles and with tables close to the wall; and
+`l_corridor`, a 0.9 m L-shaped corridor ending in a 0.7 m door."""
+TIGHT_CLEARANCE = 0.02
+"""A plan passing anything closer than this (m) counts as tight: the executions weigh such
+pairs up, with swinging pairs and fallback-lattice candidates, where physics and plan part."""
 
 
-def feasible_pairs(rng: np.random.Generator, swinging: bool = False):
-    """Endless (scenario, oracle, i, j, plan) of planner-feasible pairs, one per draw, the
-    training scenarios taken in turn: each draw picks a random table and yaw and tries
-    random ordered pairs until one is feasible (with `swinging`, only pairs the
-    refinement plans with a swing); a scenario without one is drawn again."""
-    found = 0
-    while True:
-        scene, obj = TRAINING_SCENARIOS[found % len(TRAINING_SCENARIOS)]
-        spec = specs.load_scene(scene)
-        scenario = Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
+def random_scenario(entry: tuple[str, str], rng: np.random.Generator) -> Scenario:
+    """The (scene, object) entry at a random table and yaw of its scene."""
+    scene, obj = entry
+    spec = specs.load_scene(scene)
+    return Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
+
+
+def needs_planning(planner: TransportPlanner) -> list[tuple[int, int]]:
+    """Unordered pairs (i < j) that no screen but the single-robot one rules out."""
+    m = len(planner.candidates)
+    return [(i, j) for i in range(m) for j in range(i + 1, m) if planner.screen(i, j) in (None, Reason.SINGLE_ROBOT_BLOCKED)]
+
+
+def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tries: int = 40, per_scenario: int = 3):
+    """Endless (scenario, oracle, i, j, plan) of planner-feasible pairs, the entries taken in
+    turn at a random table and yaw each: up to `tries` random pairs that need planning are
+    planned, and up to `per_scenario` of the feasible ones (with `swinging`, only those the
+    refinement plans with a swing) are drawn, weighted towards tight plans (clearance under
+    TIGHT_CLEARANCE), swings and fallback-lattice candidates."""
+    for draw in itertools.count():
+        scenario = random_scenario(entries[draw % len(entries)], rng)
         oracle = FeasibilityOracle(scenario)
-        m = len(oracle.candidates)
-        for _ in range(5000 if swinging else 200):
-            i, j = (int(v) for v in rng.choice(m, size=2, replace=False))
+        eligible = needs_planning(oracle.planner)
+        found = []
+        for k in rng.permutation(len(eligible))[:tries]:
+            i, j = eligible[k]
             plan, reason = oracle.plan(i, j)
             if plan is not None and (reason == Reason.OK_SWING or not swinging):
-                yield scenario, oracle, i, j, plan
-                found += 1
-                break
+                found.append((i, j, plan))
+        if not found:
+            continue
+        weights = np.array([1.0 + 3 * (plan.verify(scenario).min_clearance_m < TIGHT_CLEARANCE) + 2 * plan.swings
+                            + 2 * (oracle.planner.on_fine_lattice(i) or oracle.planner.on_fine_lattice(j)) for i, j, plan in found])  # fmt: skip
+        picks = rng.choice(len(found), size=min(per_scenario, len(found)), replace=False, p=weights / weights.sum())
+        for k in picks:
+            i, j, plan = found[k]
+            yield scenario, oracle, i, j, plan
 
 
 def provenance(config: PlannerConfig = FAST, **options) -> dict:
-    """Git commit (and whether tracked files differ from it), package version, planner
-    configuration and any other options the numbers depend on."""
-    status = _git("status", "--porcelain", "--untracked-files=no")
-    return {"git_commit": _git("rev-parse", "HEAD"), "git_dirty": None if status is None else bool(status),
-            "version": cograsp_ms.__version__, "planner_config": asdict(config), **options}  # fmt: skip
-
-
-def _git(*args: str) -> str | None:
-    """Output of a git command in the checkout; None outside a git checkout."""
-    try:
-        return subprocess.run(["git", *args], cwd=REPO, capture_output=True, text=True, check=True).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        return None
+    """The package's provenance (code, dependencies, planner configuration) and any other
+    options the numbers depend on."""
+    return package_provenance(planner_config=config, **options)

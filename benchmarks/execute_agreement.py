@@ -1,10 +1,13 @@
 """Planner vs physics: how many planner-feasible pairs really succeed in full physics.
 
-Samples feasible pairs across the shipped training scenarios and executes each in
-CoGraspTransport-v1 on the CPU backend (no rendering). Prints one JSON object with the
-success rate and every run's reason and measured maxima. With --swinging only pairs that
-the formation-flexibility refinement planned (a base swings about its handle) are run.
-Run: .venv/bin/python benchmarks/execute_agreement.py [--pairs 30] [--seed 0] [--swinging]
+Samples planner-feasible pairs from the tight scenes and from the shipped training scenes
+(common.feasible_pairs: weighted towards plans that pass closer than 2 cm, swinging pairs
+and fallback-lattice candidates) and executes each in CoGraspTransport-v1 on the CPU
+backend (no rendering), the executor's closed loop on the object on. Prints one JSON
+object with, per half and over both, the success rate, every failure with its reason and
+plan clearance, and the largest measured errors against the planner's clearances; each
+run goes to stderr as it ends. With --swinging only pairs planned with a swing are run.
+Run: .venv/bin/python benchmarks/execute_agreement.py [--tight 40] [--shipped 20] [--seed 0] [--swinging]
 """
 
 import argparse
@@ -15,35 +18,60 @@ import time
 
 import numpy as np
 
-from common import feasible_pairs, provenance
+from common import TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, provenance
 from cograsp_ms.execution import execute_pair
+from cograsp_ms.planning.planner import FAST
+
+
+def run_half(entries, n: int, rng: np.random.Generator, swinging: bool) -> list[dict]:
+    runs = []
+    for scenario, oracle, i, j, plan in itertools.islice(feasible_pairs(entries, rng, swinging), n):
+        result, _ = execute_pair(scenario, i, j, oracle=oracle)
+        fallback = oracle.planner.on_fine_lattice(i) or oracle.planner.on_fine_lattice(j)
+        runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
+                         pair=[i, j], swings=plan.swings, fallback=fallback,
+                         plan_clearance_m=round(plan.verify(scenario).min_clearance_m, 4), **result.to_json()))  # fmt: skip
+        print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
+    return runs
+
+
+def summary(runs: list[dict]) -> dict:
+    def worst(key):
+        return max((r[key] for r in runs if r[key] == r[key]), default=None)  # NaN-free max
+
+    return {
+        "runs": len(runs),
+        "succeeded": sum(r["success"] for r in runs),
+        "success_rate": sum(r["success"] for r in runs) / max(len(runs), 1),
+        "swinging": sum(r["swings"] for r in runs),
+        "fallback": sum(r["fallback"] for r in runs),
+        "tight_plans": sum(r["plan_clearance_m"] < TIGHT_CLEARANCE for r in runs),
+        "failures": [r for r in runs if not r["success"]],
+        "max_slip_m": worst("max_slip_m"),
+        "object_pos_err_max_m": worst("object_pos_err_max_m"),
+        "base_pos_err_max_m": worst("base_pos_err_max_m"),
+        "sim_seconds": sum(r["sim_seconds"] for r in runs),
+    }
 
 
 def main():
     parser = argparse.ArgumentParser()
-    parser.add_argument("--pairs", type=int, default=30)
+    parser.add_argument("--tight", type=int, default=40, help="pairs from the tight scenes")
+    parser.add_argument("--shipped", type=int, default=20, help="pairs from the shipped training scenes")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--swinging", action="store_true")
     args = parser.parse_args()
-    rng = np.random.default_rng(args.seed)
-    runs, start = [], time.perf_counter()
-    for scenario, oracle, i, j, plan in itertools.islice(feasible_pairs(rng, args.swinging), args.pairs):
-        result, _ = execute_pair(scenario, i, j, oracle=oracle)
-        runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
-                         pair=[i, j], swings=plan.swings, **result.to_json()))  # fmt: skip
-        print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
-    ok = [r for r in runs if r["success"]]
-    print(json.dumps({
-        "runs": len(runs),
-        "swinging": sum(r["swings"] for r in runs),
-        "success_rate": len(ok) / len(runs),
-        "failures": [r for r in runs if not r["success"]],
-        "max_slip_m": max(r["max_slip_m"] for r in runs),
-        "sim_seconds": sum(r["sim_seconds"] for r in runs),
-        "wall_seconds": round(time.perf_counter() - start, 1),
-        "runs_detail": runs,
-        "provenance": provenance(swinging_only=args.swinging),
-    }))
+    start = time.perf_counter()
+    # each half has its own generator, so a half runs the same pairs whatever the other's size
+    halves = {"tight": run_half(TIGHT, args.tight, np.random.default_rng([args.seed, 1]), args.swinging),
+              "shipped": run_half(TRAINING_SCENARIOS, args.shipped, np.random.default_rng(args.seed), args.swinging)}  # fmt: skip
+    out = {name: summary(runs) for name, runs in halves.items()}
+    out["all"] = summary(halves["tight"] + halves["shipped"])
+    out["wall_seconds"] = round(time.perf_counter() - start, 1)
+    out["clearances_m"] = {"object": FAST.object_clearance, "base": FAST.base_clearance}
+    out["runs_detail"] = halves
+    out["provenance"] = provenance(swinging_only=args.swinging, seed=args.seed)
+    print(json.dumps(out))
 
 
 if __name__ == "__main__":

@@ -1,8 +1,9 @@
 """Labelling speed of the feasibility oracle on shipped training scenarios (or, with
---tight, on the tight scenes of reference_agreement.py).
+--tight, on the tight scenes of common.py).
 
 Prints one JSON object: {"scenarios", "pairs", "ms_per_pair_median", "ms_per_pair_p95",
 "seconds_per_scenario_mean", "seconds_per_scenario_p95", "cpu_seconds_per_scenario_mean",
+"cpu_seconds_per_scenario_p95",
 "feasible_fraction", "swinging_pairs", "per_scenario": [...]}; "swinging_pairs" counts the
 feasible ordered pairs only the formation-flexibility refinement found. Time per scenario
 covers candidates, the shared C-space masks, every pair's screening/search and the
@@ -20,7 +21,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from reference_agreement import TIGHT
+from common import TIGHT
 
 from cograsp_ms import specs
 from cograsp_ms.candidates import grasp_candidates
@@ -66,6 +67,7 @@ def main():
         "seconds_per_scenario_mean": float(np.mean([r["seconds"] for r in rows])),
         "seconds_per_scenario_p95": float(np.percentile([r["seconds"] for r in rows], 95)),
         "cpu_seconds_per_scenario_mean": float(np.mean([r["cpu_seconds"] for r in rows])),
+        "cpu_seconds_per_scenario_p95": float(np.percentile([r["cpu_seconds"] for r in rows], 95)),
         "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
         "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
         "per_scenario": rows,

@@ -6,8 +6,7 @@ single-robot pruning (every pair is searched), with the same swing refinement an
 clearances. Each half draws one random table and yaw for each of its (scene, object)
 entries and samples pairs among those that need planning (different handles, bases not
 overlapping at the grasp, grasps that can hold the object): an equal share per scenario,
-topped up from the others where a scenario has too few (`sample_pairs`, which
-execute_agreement.py reuses). Prints one JSON object with, per half, the agreement, the
+topped up from the others where a scenario has too few (`sample_pairs`). Prints one JSON object with, per half, the agreement, the
 disagreements both ways with their reasons, and how many pairs needed a swing; each
 scenario's progress goes to stderr as it is done.
 --clearances OBJECT BASE plans both with those clearances (m) instead of the configured ones.
@@ -24,24 +23,11 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from cograsp_ms import specs
+from common import SHIPPED, TIGHT, needs_planning, provenance, random_scenario
 from cograsp_ms.candidates import Candidate, grasp_candidates
 from cograsp_ms.planning.planner import FAST, REFERENCE, PlannerConfig, TransportPlanner
-from cograsp_ms.provenance import provenance
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
-
-SHIPPED = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar"),
-           ("eval", "t_panel"), ("eval", "triangle"), ("eval", "asym_panel"), ("lab", "lab_bar"),
-           ("train_a", "long_bar"), ("eval", "triangle")]  # fmt: skip
-TIGHT = [("tight_door", "rect_panel"), ("tight_corner", "rect_panel"), ("l_corridor", "lab_bar"), ("tight_door", "l_panel"),
-         ("tight_corner", "l_panel"), ("l_corridor", "long_bar"), ("tight_door", "rect_panel"), ("tight_corner", "rect_panel"),
-         ("l_corridor", "lab_bar"), ("l_corridor", "rect_panel")]  # fmt: skip
-"""The tight scenes (assets/scenes): `tight_door`, a 0.73 m door through a 0.3 m wall, and
-`tight_corner`, a 0.73 m door through a 0.4 m wall next to a side wall, both 10 cm wider
-than rect_panel's 0.63 m across its handles and with tables close to the wall; and
-`l_corridor`, a 0.9 m L-shaped corridor ending in a 0.7 m door."""
-
 
 @dataclass
 class Draw:
@@ -53,20 +39,13 @@ class Draw:
     pairs: list[tuple[int, int]]
 
 
-def needs_planning(planner: TransportPlanner) -> list[tuple[int, int]]:
-    """Unordered pairs (i < j) that no screen but the single-robot one rules out."""
-    m = len(planner.candidates)
-    return [(i, j) for i in range(m) for j in range(i + 1, m) if planner.screen(i, j) in (None, Reason.SINGLE_ROBOT_BLOCKED)]
-
-
 def sample_pairs(entries, n_pairs: int, rng: np.random.Generator, config: PlannerConfig = FAST) -> list[Draw]:
     """A random table and yaw for each (scene, object) entry and `n_pairs` pairs in all
     among those that need planning, shared out equally and topped up from the scenarios
     that have more."""
     draws = []
-    for scene, obj in entries:
-        spec = specs.load_scene(scene)
-        scenario = Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
+    for entry in entries:
+        scenario = random_scenario(entry, rng)
         candidates = grasp_candidates(scenario)
         planner = TransportPlanner(scenario, candidates, config)
         eligible = needs_planning(planner)
@@ -131,7 +110,7 @@ def main():
     if args.tight or args.shipped:
         halves = {k: v for k, v in halves.items() if (k == "tight") == args.tight}
     out = {name: compare(sample_pairs(entries, args.pairs, rng, fast), reference) for name, (entries, rng) in halves.items()}
-    out["provenance"] = provenance(fast_config=asdict(fast), reference_config=asdict(reference), seed=args.seed, pairs_per_half=args.pairs)
+    out["provenance"] = provenance(fast, reference_config=asdict(reference), seed=args.seed, pairs_per_half=args.pairs)
     print(json.dumps(out))
 
 

@@ -20,7 +20,7 @@ import time
 
 import numpy as np
 
-from common import feasible_pairs, provenance
+from common import TRAINING_SCENARIOS, feasible_pairs, provenance
 from cograsp_ms.execution import execute_pair
 from cograsp_ms.policies.transport_executor import PHASES, Tracking
 
@@ -38,7 +38,7 @@ def sampled(args):
     seen = set()
     streams = [(args.pairs, False), (args.swinging, True)]
     for n, swinging in streams:
-        fresh = (s for s in feasible_pairs(np.random.default_rng(args.seed), swinging) if key(s) not in seen)
+        fresh = (s for s in feasible_pairs(TRAINING_SCENARIOS, np.random.default_rng(args.seed), swinging) if key(s) not in seen)
         for sample in itertools.islice(fresh, n):
             seen.add(key(sample))
             yield sample
