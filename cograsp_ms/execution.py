@@ -11,14 +11,16 @@ from cograsp_ms.planning.trajectory import timed
 from cograsp_ms.recording import Filming
 from cograsp_ms.policies.transport_executor import ExecutionResult, TransportExecutor
 from cograsp_ms.scenario import Scenario
+from cograsp_ms.video import Legible, VideoSettings
 
 
-def make_env(scenario: Scenario, robot_poses, render: bool):
+def make_env(scenario: Scenario, robot_poses, render: bool, render_size: tuple[int, int] | None = None):
+    cameras = {} if render_size is None else dict(human_render_camera_configs=dict(width=render_size[0], height=render_size[1]))
     return gym.make(
         "CoGraspTransport-v1", scene=scenario.scene.source, object=scenario.obj.source, table=scenario.table,
         yaw_rad=scenario.yaw, robot_poses=[list(p) for p in robot_poses], control_mode="pd_joint_pos_base_pose",
         obs_mode="state", render_mode="rgb_array" if render else None, sim_backend="cpu",
-        render_backend="cpu" if render else "none", max_episode_steps=1_000_000,
+        render_backend="cpu" if render else "none", max_episode_steps=1_000_000, **cameras,
     )  # fmt: skip
 
 
@@ -29,10 +31,23 @@ def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | Non
     plan, reason = oracle.plan(i, j)
     if plan is None:
         return ExecutionResult.infeasible(), None
+    video = None if video_dir is None else VideoSettings(str(video_dir))
+    return execute_plan(scenario, (oracle.candidates[i], oracle.candidates[j]), plan, video, object_feedback)
+
+
+def execute_plan(scenario: Scenario, pair, plan, video: VideoSettings | None = None, object_feedback: bool = True):
+    """Time `plan` (robot 0 at candidate pair[0]) with TOPP-RA and run it in full physics;
+    (ExecutionResult, video path or None). The video follows the robots, with the map inset."""
     trajectory = timed(plan)
-    pair = (oracle.candidates[i], oracle.candidates[j])
-    env = make_env(scenario, [c.base_pose for c in pair], render=video_dir is not None)
-    with Filming(env, video_dir, f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}") as film:
+    i, j = plan.pair
+    name = (video and video.name) or f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}"
+    env = make_env(scenario, [c.base_pose for c in pair], render=video is not None, render_size=video and video.size)
+    if video is not None:
+        env = Legible(env, trajectory, f"{scenario.scene.name} / {scenario.obj.name} / table {scenario.table} / pair {i}-{j}", video.map_image)
+    with Filming(env, None if video is None else video.folder, name) as film:
         film.env.reset(seed=0)
-        result = TransportExecutor(film.env, trajectory, (pair[0].handle, pair[1].handle), object_feedback).run()
+        executor = TransportExecutor(film.env, trajectory, (pair[0].handle, pair[1].handle), object_feedback)
+        if video is not None:
+            env.phase_source = executor
+        result = executor.run()
         return result, film.save()

@@ -168,6 +168,9 @@ class TransportExecutor:
         self.base_target = [self._base_pose(k) for k in range(2)]
         self.base_velocity = [np.zeros(3), np.zeros(3)]
         self.steps = 0
+        self.phase = "approach"
+        """What the robots are doing now (a video's caption): approach, grasp, then PHASES
+        (lift, carry, swing, lower), settle between carry and lower, release."""
         self.max_slip, self.reach_min, self.reach_max = 0.0, np.inf, 0.0
         self.failure: Reason | None = None
         self.arm_limits = [a.robot.get_qlimits()[0, 3:9].cpu().numpy().T for a in self.agents]
@@ -311,7 +314,8 @@ class TransportExecutor:
         self._grasp_and_lift()
         self._carry()
         self.base_velocity = [np.zeros(3), np.zeros(3)]
-        for _ in range(int(1.0 / self.dt)):  # settle
+        self.phase = "settle"
+        for _ in range(int(1.0 / self.dt)):
             self._step(check_carry=self.failure is None)
         if self.failure is None:
             self._put_down()
@@ -324,11 +328,13 @@ class TransportExecutor:
         self._interpolate_arms([self._ik(k, pre[k]) for k in range(2)], self.reach_s)
         self._cartesian(pre, handles, self.approach_s)
         self.gripper = [-1.0, -1.0]
+        self.phase = "grasp"
         self._interpolate_arms(self.arm_q, self.close_s)
         lifted = [h.copy() for h in handles]
         for p in lifted:
             p[2] = robot_model.CARRY_HEIGHT
         self.reference = ("lift", self.trajectory.object[0], list(self.trajectory.robots[0]))
+        self.phase = "lift"
         self._cartesian(handles, lifted, self.lift_s)
         handle_poses = [Pose.create_from_pq(self.task.handle_positions[:, h]) for h in self.handles]
         self.anchor = [(a.tcp_pose.inv() * handle_poses[k]).p[0].cpu().numpy() for k, a in enumerate(self.agents)]
@@ -349,6 +355,7 @@ class TransportExecutor:
             self.base_velocity = [velocities[k][n] for k in range(2)]
             self.arm_q = [self.arm_q[k] if arms[k] is None else arms[k][n] for k in range(2)]
             self.reference = (str(phases[n]), obj[n], [tracks[k][n] for k in range(2)])
+            self.phase = self.reference[0]
             self._step(check_carry=True)
             if self.failure is not None:
                 return
@@ -356,8 +363,10 @@ class TransportExecutor:
     def _put_down(self):
         end_object, end_bases = self._planned(np.array([self.trajectory.duration]))
         self.reference = ("lower", end_object[0], [track[0] for track in end_bases])
+        self.phase = "lower"
         low = self._lower(self.lower_s)
         self.reference = None
+        self.phase = "release"
         self.gripper = [1.0, 1.0]
         self._interpolate_arms(self.arm_q, self.release_s)
         retreat = [self._ik(k, low[k] - self.pregrasp_offset * np.array([*approach_now(self.agents[k]), 0.0])) for k in range(2)]

@@ -1,0 +1,1 @@
+"""Task evaluation in full physics: policies' pairs planned and executed, episodes, reports."""

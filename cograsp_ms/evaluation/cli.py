@@ -1,0 +1,84 @@
+"""`cograsp evaluate` (parser and handler; cograsp_ms/cli.py adds it beside the others)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from cograsp_ms.progress import terminal_progress
+
+
+def _positive(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
+    return value
+
+
+def _size(text: str) -> tuple[int, int]:
+    from cograsp_ms.video import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def add_parsers(sub, add_output) -> None:
+    p = sub.add_parser("evaluate", help="task evaluation in full physics: a policy's pairs planned and executed until one carries the object")
+    p.add_argument("--split", required=True, help="shipped split name (generalization, train, lab, smoke, ...) or a split .json")
+    p.add_argument("--policy", default="ce", help="ce (default), random, brute_force, oracle, or MODULE:CLASS (your own, see README)")
+    p.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled assets/models/ce_train_quarter.pt)")
+    p.add_argument("--baselines", nargs="*", default=["random"], metavar="POLICY",
+                   help="policies evaluated beside it under the same protocol (default: random; e.g. random brute_force)")  # fmt: skip
+    p.add_argument("--k", nargs="+", type=_positive, default=[1, 3, 5], help="success@k reported for these k; max(k) pairs are tried")
+    p.add_argument("--limit", type=_positive, default=None, help="only the first N scenarios of the split")
+    p.add_argument("--workers", type=_positive, default=1, help="scenarios evaluated in parallel processes (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random policy's draws (per scenario)")
+    p.add_argument("--max-plans", type=_positive, default=2000, help="pairs brute force may plan per scenario before it gives up")
+    add_output(p, "--out", folder=True, default=None, help="folder for episodes.jsonl, report.md and figures (default: outputs/evaluate/SPLIT)")
+    add_output(p, "--videos", folder=True, default=None, help="film the evaluated policy's executions into this folder")
+    p.add_argument("--video-episodes", type=_positive, default=3, help="film the first N scenarios (default 3)")
+    p.add_argument("--video-failures", action="store_true", help="film every scenario, keep only failed executions")
+    p.add_argument("--video-size", type=_size, default=(1280, 720), metavar="WxH", help="video resolution (default 1280x720)")
+    p.set_defaults(handler=_evaluate)
+
+
+def _evaluate(args) -> dict:
+    from cograsp_ms.dataset.splits import load_split
+    from cograsp_ms.evaluation.report import summarise, write_report
+    from cograsp_ms.evaluation.run import EvaluationSettings, policy_name, evaluate
+    from cograsp_ms.policies.pair_policies import BUNDLED_MODEL, load_policy
+    from cograsp_ms.writing import check_output
+
+    split = load_split(args.split)
+    out = args.out or str(Path("outputs/evaluate") / split.name)
+    check_output(out, "--out", folder=True)
+    load_policy(args.policy, args.model)
+    for spec in args.baselines:
+        load_policy(spec, args.model, flag="--baselines")
+    policies = tuple(dict.fromkeys([args.policy, *args.baselines]))
+    settings = EvaluationSettings(policies=policies, model=str(args.model or BUNDLED_MODEL), ks=tuple(sorted(set(args.k))), seed=args.seed,
+                                  max_plans=args.max_plans, videos=args.videos, video_episodes=args.video_episodes,
+                                  video_failures=args.video_failures, video_size=args.video_size)  # fmt: skip
+    with terminal_progress(args.json, lambda: _bar(f"evaluate {split.name}")) as bar:
+        run = evaluate(split, out, settings, limit=args.limit, workers=args.workers, progress=bar)
+    names = [policy_name(spec) for spec in policies]
+    summary = summarise(run["episodes"], names, list(settings.ks))
+    report = write_report(out, summary, run["episodes"], f"{split.name}, policy {names[0]}")
+    if not args.json:
+        for name in names:
+            rates = summary["policies"][name]
+            print(f"{name:>12}: " + "  ".join(f"success@{k} {_pct(rates[f'top{k}'])}" for k in settings.ks))
+        print(f"{summary['episodes']} scenarios, {run['seconds']:.0f} s; report {report}")
+    return {**summary, "out": out, "report": report, "seconds": run["seconds"]}
+
+
+def _pct(v) -> str:
+    return "-" if v is None else f"{100 * v:5.1f} %"
+
+
+def _bar(desc: str):
+    from tqdm import tqdm
+
+    return tqdm(desc=desc, unit="scenario")

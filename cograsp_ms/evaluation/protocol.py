@@ -1,0 +1,72 @@
+"""The evaluation protocol of one scenario under one policy, independent of the simulator.
+
+Walk the policy's order; plan each pair (a pair the planner cannot plan is a failed
+attempt, reason `plan_infeasible`, with the planner's own reason kept beside it); run each
+planned pair through `execute`; stop at the first physical success or after `attempts`
+pairs. success@k for every k comes from this one sequence (the first success is attempt
+number <= k), and the planner calls and seconds spent until that success come with it.
+Time counts the policy's own work (ranking, or planning inside the policy), planning and
+execution; rendering the map observation is the environment's, not the policy's.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+from cograsp_ms.reasons import Reason
+
+EXECUTION_FIELDS = ("task_success", "step_failure", "max_slip_m", "reach_min_m", "reach_max_m", "final_pos_err_m",
+                    "final_yaw_err_rad", "object_pos_err_max_m", "sim_seconds")  # fmt: skip
+"""What an attempt keeps of an ExecutionResult (the rest is in the executor's own JSON)."""
+
+
+def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
+    """The attempts of `policy` on `query`'s scenario, as one JSON-able episode.
+
+    `execute(i, j, plan)` runs a planned pair and returns (ExecutionResult-like with
+    `success`, `reason`, `wall_seconds` and `to_json()`, video path or None)."""
+    m = len(query.candidates)
+    pairs, elapsed, out = iter(policy.order(query)), 0.0, []
+    while len(out) < attempts:
+        start = time.perf_counter()
+        pair = next(pairs, None)
+        policy_s = time.perf_counter() - start
+        if pair is None:
+            break
+        i, j = _checked(pair, m, policy.name)
+        start = time.perf_counter()
+        plan, planned = query.plan(i, j)
+        plan_s = time.perf_counter() - start
+        attempt = {"pair": [i, j], "planned": str(planned), "swings": bool(plan is not None and plan.swings),
+                   "policy_s": policy_s, "plan_s": plan_s}  # fmt: skip
+        if plan is None:
+            attempt.update(executed=False, success=False, reason=str(Reason.PLAN_INFEASIBLE), execute_s=0.0, video=None)
+        else:
+            result, video = execute(i, j, plan)
+            details = result.to_json()
+            attempt.update(executed=True, success=bool(result.success), reason=str(result.reason), execute_s=result.wall_seconds,
+                           video=video, **{k: details[k] for k in EXECUTION_FIELDS})  # fmt: skip
+        elapsed += policy_s + plan_s + attempt["execute_s"]
+        attempt["elapsed_s"] = elapsed
+        attempt["planner_calls"] = query.planner_calls
+        out.append(attempt)
+        if attempt["success"]:
+            break
+    first = next((n for n, a in enumerate(out, 1) if a["success"]), None)
+    return {
+        "policy": policy.name, "m": m, "attempts": out, "success": first is not None, "first_success": first,
+        "planner_calls_to_success": out[first - 1]["planner_calls"] if first else None,
+        "seconds_to_success": out[first - 1]["elapsed_s"] if first else None,
+        "planner_calls": query.planner_calls, "seconds": elapsed,
+    }  # fmt: skip
+
+
+def _checked(pair, m: int, name: str) -> tuple[int, int]:
+    try:
+        i, j = (int(v) for v in pair)
+    except (TypeError, ValueError):
+        raise ValueError(f"policy {name}: expected a pair of candidate indices, got {pair!r}") from None
+    if not (0 <= i < m and 0 <= j < m) or i == j:
+        raise ValueError(f"policy {name}: pair {pair!r} is not two different candidates of 0..{m - 1}")
+    return i, j

@@ -1,0 +1,139 @@
+"""`cograsp evaluate`: every scenario of a split under each policy, in full physics.
+
+`evaluate_scenario` is the pure per-scenario job (any worker runs it): candidates, then
+per policy a fresh planner (so no policy plans faster on masks another one built), the
+protocol (protocol.py) with the env's map observation rendered on first use, and each
+planned pair executed on the CPU backend. `evaluate` streams finished episodes into the
+store (episodes.py) in whatever order workers finish them and skips the ones on file.
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import time
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from cograsp_ms.evaluation.episodes import EpisodeStore
+from cograsp_ms.evaluation.protocol import run_episode
+from cograsp_ms.provenance import code_info, file_sha256, provenance
+
+EPISODES = "episodes.jsonl"
+
+
+@dataclass(frozen=True)
+class EvaluationSettings:
+    policies: tuple[str, ...]
+    """Policy specs, the evaluated one first, then the baselines."""
+    model: str
+    """CE checkpoint (used by the "ce" policy)."""
+    ks: tuple[int, ...] = (1, 3, 5)
+    seed: int = 0
+    max_plans: int = 2000
+    """Pairs an `until_success` policy (brute force) may plan before it gives up."""
+    videos: str | None = None
+    video_episodes: int = 3
+    """Film the evaluated policy's attempts in the first N scenarios of the split ..."""
+    video_failures: bool = False
+    """... or only its failed executions (every execution is filmed, successes deleted)."""
+    video_size: tuple[int, int] = (1280, 720)
+
+    def comparable(self, split) -> dict:
+        """What must match for episodes to be pooled (the header of the episodes file)."""
+        return {"split": split.name, "split_sha256": split.sha256, "policies": list(self.policies),
+                "model_sha256": file_sha256(self.model) if "ce" in self.policies else None,
+                "ks": list(self.ks), "seed": self.seed, "max_plans": self.max_plans}  # fmt: skip
+
+
+_renderer = None
+
+
+def _map(entry):
+    """The map observation of a scenario, from one renderer per process."""
+    global _renderer
+    from cograsp_ms.dataset.record import MapRenderer
+
+    _renderer = _renderer or MapRenderer()
+    return _renderer.render(entry)[0]
+
+
+def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies: list[str]) -> list[dict]:
+    """The episodes of one split scenario, one per policy spec in `policies`."""
+    from functools import lru_cache
+
+    from cograsp_ms.candidates import grasp_candidates
+    from cograsp_ms.execution import execute_plan
+    from cograsp_ms.oracle import FeasibilityOracle
+    from cograsp_ms.policies.pair_policies import PairQuery, load_policy
+
+    scenario = entry.load()
+    candidates = grasp_candidates(scenario)
+    render_map = lru_cache(maxsize=1)(lambda: _map(entry))
+    out = []
+    for spec in policies:
+        policy = load_policy(spec, settings.model)
+        query = PairQuery(scenario, candidates, [settings.seed, index], render_map, FeasibilityOracle(scenario, candidates=candidates))
+        filming = settings.videos is not None and spec == settings.policies[0] and (settings.video_failures or index < settings.video_episodes)
+
+        def execute(i, j, plan):
+            from cograsp_ms.video import VideoSettings
+
+            video = VideoSettings(settings.videos, settings.video_size, render_map(), f"{index:04d}_{entry.key().replace('/', '_')}_pair{i}-{j}") if filming else None
+            result, path = execute_plan(scenario, (candidates[i], candidates[j]), plan, video)
+            if path is not None and settings.video_failures and result.success:
+                os.unlink(path)
+                path = None
+            return result, path
+
+        attempts = settings.max_plans if getattr(policy, "until_success", False) else max(settings.ks)
+        episode = run_episode(query, policy, attempts, execute)
+        scene, obj = Path(entry.scene).stem, Path(entry.object).stem
+        out.append({"index": index, "scenario": entry.key(), "scene": scene, "object": obj, "table": entry.table,
+                    "yaw_index": entry.yaw_index, "spec": spec, **episode, "git_commit": code_info()["git_commit"]})  # fmt: skip
+    return out
+
+
+def evaluate(split, out_dir: str | Path, settings: EvaluationSettings, limit: int | None = None, workers: int = 1, progress=None) -> dict:
+    """Run (or continue) the evaluation into `out_dir/episodes.jsonl`; returns the store's
+    episodes of the first `limit` scenarios and the seconds this call took."""
+    start = time.perf_counter()
+    store = EpisodeStore(Path(out_dir) / EPISODES, settings.comparable(split), provenance(evaluation=asdict(settings)))
+    entries = list(enumerate(split.scenarios[:limit]))
+    names = [policy_name(spec) for spec in settings.policies]
+    jobs = {i: [s for s, n in zip(settings.policies, names) if (i, n) not in store.done] for i, _ in entries}
+    jobs = {i: specs for i, specs in jobs.items() if specs}
+    if progress is not None:
+        progress.reset(total=len(entries))
+        progress.update(len(entries) - len(jobs))
+    for episodes in _results(split, jobs, settings, workers):
+        for episode in episodes:
+            store.append(episode)
+        if progress is not None:
+            progress.update(1)
+    wanted = {i for i, _ in entries}
+    return {"episodes": [e for e in store.episodes if e["index"] in wanted], "seconds": time.perf_counter() - start}
+
+
+def policy_name(spec: str) -> str:
+    from cograsp_ms.policies.pair_policies import load_policy
+
+    return load_policy(spec).name if ":" in spec else spec
+
+
+def _results(split, jobs: dict, settings, workers: int):
+    """Episode lists as scenarios finish: in this process, or on `workers` fresh processes."""
+    if workers == 1:
+        for i, specs in jobs.items():
+            yield evaluate_scenario(i, split.scenarios[i], settings, specs)
+        return
+    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
+    try:
+        pending = {pool.submit(evaluate_scenario, i, split.scenarios[i], settings, specs) for i, specs in jobs.items()}
+        while pending:
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                yield future.result()
+    finally:
+        pool.shutdown(wait=False, cancel_futures=True)

@@ -1,0 +1,116 @@
+"""Pair policies, the evaluation protocol, the episodes file and `cograsp evaluate`."""
+
+import json
+from types import SimpleNamespace
+
+import pytest
+
+from cograsp_ms.cli import main
+from cograsp_ms.errors import InputError
+from cograsp_ms.evaluation.episodes import EpisodeStore, read_episodes
+from cograsp_ms.evaluation.protocol import run_episode
+from cograsp_ms.policies.pair_policies import BruteForcePolicy, PairQuery, RandomPolicy, load_policy
+
+
+class FirstFeasible:
+    """A user's policy, given as MODULE:CLASS: the first pair the planner can plan."""
+
+    name = "first_feasible"
+
+    def order(self, query):
+        return (p for p in query.pairs() if query.plan(*p)[0] is not None)
+
+
+class FakePlanner:
+    """Pairs whose index sum is odd are plannable."""
+
+    def __init__(self):
+        self.calls = 0
+
+    def plan(self, i, j):
+        self.calls += 1
+        plan = SimpleNamespace(swings=False, swapped=lambda: "swapped") if (i + j) % 2 else None
+        return plan, ("ok" if plan else "no_path")
+
+
+def query(m=6, seed=(0, 0)):
+    candidates = [SimpleNamespace(handle=k // 2) for k in range(m)]  # two candidates per handle
+    return PairQuery(None, candidates, list(seed), lambda: None, FakePlanner())
+
+
+def test_random_policy_is_seeded_and_draws_each_eligible_pair_once():
+    a, b, c = (RandomPolicy().order(query(seed=s)) for s in ((0, 1), (0, 1), (0, 2)))
+    assert a == b != c
+    assert sorted(a) == query().pairs() and all(i // 2 != j // 2 for i, j in a)  # no same-handle pair
+
+
+def test_query_plans_each_unordered_pair_once():
+    q = query()
+    assert q.plan(1, 2)[0].swings is False and q.plan(2, 1)[0] == "swapped"
+    assert q.planner_calls == 1 and q._planner.calls == 1
+
+
+def test_protocol_stops_at_first_physical_success_and_counts_planner_calls():
+    outcomes = iter([False, True])  # the first planned pair slips, the second carries
+
+    def execute(i, j, plan):
+        ok = next(outcomes)
+        result = SimpleNamespace(success=ok, reason="ok" if ok else "grasp_slip", wall_seconds=1.0,
+                                 to_json=lambda: dict.fromkeys(("task_success", "step_failure", "max_slip_m", "reach_min_m", "reach_max_m",
+                                                                "final_pos_err_m", "final_yaw_err_rad", "object_pos_err_max_m", "sim_seconds")))  # fmt: skip
+        return result, None
+
+    episode = run_episode(query(), BruteForcePolicy(), attempts=100, execute=execute)
+    # index order without same-handle pairs: (0,2) infeasible, (0,3) slips, (0,4) infeasible, (0,5) carries
+    assert [a["pair"] for a in episode["attempts"]] == [[0, 2], [0, 3], [0, 4], [0, 5]]
+    assert [a["reason"] for a in episode["attempts"]] == ["plan_infeasible", "grasp_slip", "plan_infeasible", "ok"]
+    assert episode["attempts"][0]["planned"] == "no_path"
+    assert episode["first_success"] == 4 and episode["planner_calls_to_success"] == 4
+    assert episode["seconds_to_success"] >= 2.0  # two executions of a second each
+
+
+def test_episode_store_resumes_after_a_cut_line_and_refuses_other_settings(tmp_path):
+    path = tmp_path / "episodes.jsonl"
+    store = EpisodeStore(path, {"seed": 0}, {"git_commit": None})
+    store.append({"index": 0, "policy": "ce"})
+    with open(path, "a") as f:
+        f.write('{"index": 1, "poli')  # killed mid-line
+    store = EpisodeStore(path, {"seed": 0}, {})
+    assert store.done == {(0, "ce")}
+    store.append({"index": 1, "policy": "ce"})
+    assert [e["index"] for e in read_episodes(path)[1]] == [0, 1]
+    with pytest.raises(InputError, match="other settings"):
+        EpisodeStore(path, {"seed": 1}, {})
+
+
+def test_bad_policy_exits_2_before_work(capsys):
+    assert main(["evaluate", "--split", "smoke", "--policy", "no_such_module:Policy", "--json"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--policy no_such_module:Policy" in err[0]
+    with pytest.raises(InputError, match="--baselines"):
+        load_policy("random:", flag="--baselines")
+
+
+def test_user_policy_evaluates_a_tiny_split_in_physics_and_resumes(tmp_path, capsys):
+    args = ["evaluate", "--split", "smoke", "--limit", "1", "--k", "1", "--policy", "test_evaluation:FirstFeasible",
+            "--baselines", "--out", str(tmp_path), "--json"]  # fmt: skip
+    assert main(args) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["policy"] == "first_feasible" and result["episodes"] == 1
+    assert result["top1"] == 1.0 and result["agreement"] == {"executed": 1, "succeeded": 1, "rate": 1.0, "disagreements": []}
+    header, episodes, _ = read_episodes(tmp_path / "episodes.jsonl")
+    assert header["settings"]["split"] == "smoke" and header["provenance"]["git_commit"]
+    assert episodes[0]["attempts"][0]["reason"] == "ok" and episodes[0]["planner_calls"] >= 1
+    assert (tmp_path / "report.md").is_file() and (tmp_path / "success_by_group.png").is_file()
+    assert main(args) == 0  # everything on file: nothing is run again, the report is rebuilt
+    assert len(read_episodes(tmp_path / "episodes.jsonl")[1]) == 1
+
+
+def test_policies_and_protocol_import_without_torch_or_the_simulator():
+    import subprocess
+    import sys
+
+    code = ("import sys, cograsp_ms.policies.pair_policies, cograsp_ms.evaluation.protocol;"
+            "print([m for m in ('torch', 'sapien', 'mani_skill') if m in sys.modules])")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.stdout.strip() == "[]", out.stderr[-2000:]
