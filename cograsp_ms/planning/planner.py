@@ -89,12 +89,14 @@ class PlannerConfig:
     """Lattice refinement factor (2 = twice the resolution in x, y and yaw)."""
     object_clearance: float = 0.005
     """Gap the dense check keeps between the carried object and the walls (m): room for
-    the object's tracking error. PROVISIONAL (the former single check margin) until the
-    executor's measured p99 object position error (benchmarks/tracking_error.py) sets it."""
-    base_clearance: float = 0.005
+    the object's tracking error. With the executor's closed loop on the object its p99
+    position error is 0.7 mm (benchmarks/tracking_error.py, 40 pairs); 5 mm keeps that
+    with room for the tight scenes' longer swings."""
+    base_clearance: float = 0.006
     """Gap the dense check keeps between each base and the walls, the tables and (when a
-    base swings) the other base (m): room for the bases' tracking error. PROVISIONAL (the
-    former single check margin) until the executor's measured p99 base position error sets it."""
+    base swings) the other base (m): room for the bases' tracking error, whose p99 is
+    5.2 mm and max 5.9 mm with the closed loop on (the bases carry the object's
+    correction; benchmarks/tracking_error.py, 40 pairs)."""
     lattice_slack: float = 0.005
     """The lattice masks keep each clearance plus this (m): a cell is only tested at its
     centre, and a little extra there makes the paths through it pass the dense check."""
@@ -122,9 +124,10 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
-FALLBACK_WINDOW = 0.6
+FALLBACK_WINDOW = 1.5
 """The fallback lattice is finer for object positions within this of the start (m, in x
-and y): where bases start wedged between tables and walls."""
+and y): where bases start wedged between tables and walls (a base may have to squeeze
+along a wall for a metre before it is free)."""
 
 
 def _pooled(fine: np.ndarray) -> np.ndarray:
@@ -382,7 +385,7 @@ class TransportPlanner:
     def swings_alone(self, i: int) -> bool:
         """Does candidate i get through alone only by swinging (its pairs that fail here are
         tried on the finer lattice)?"""
-        return self.single_feasible(i) and i in self._swings_alone
+        return self.config.fallback_refine > 1 and self.single_feasible(i) and i in self._swings_alone
 
     def on_fine_lattice(self, i: int) -> bool:
         """Was candidate i (and so every pair with it) handed to the fallback lattice?"""
@@ -411,12 +414,11 @@ class TransportPlanner:
         if self._fine_only & {i, j}:
             return self.fine_start.plan(i, j)
         plan, reason = self._attempts(i, j)
-        if plan is None and self.config.fallback_refine > 1 and (self.swings_alone(i) or self.swings_alone(j)):
-            # each gets through alone, one only by swinging: together they may have to swing
-            # through a passage with less room than this lattice resolves
-            fine_plan, fine_reason = self.fine._attempts(i, j)
-            if fine_plan is not None:
-                return fine_plan, fine_reason
+        for fallback, needed in ((self.fine_start, self._wedged), (self.fine, self.swings_alone)):
+            if plan is None and (needed(i) or needed(j)):
+                fine_plan, fine_reason = fallback._attempts(i, j)
+                if fine_plan is not None:
+                    return fine_plan, fine_reason
         return plan, reason
 
     def _attempts(self, i: int, j: int) -> tuple[Plan | None, Reason]:
