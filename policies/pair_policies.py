@@ -46,13 +46,17 @@ class PairQuery:
     def __init__(self, scenario, candidates, seed, render_map: Callable[[], np.ndarray], planner):
         self.scenario, self.candidates, self.seed = scenario, candidates, seed
         self._render_map, self._planner = render_map, planner
-        self.planner_calls, self.plan_seconds = 0, 0.0
+        self.planner_calls, self.plan_seconds, self.observation_seconds = 0, 0.0, 0.0
         self._plans: dict[tuple[int, int], tuple] = {}
 
     @cached_property
     def observation(self) -> dict:
-        """{"map": (H, W, 3) uint8}: the task's map_camera image, rendered on first use."""
-        return {"map": self._render_map()}
+        """{"map": (H, W, 3) uint8}: the task's map_camera image, rendered on first use
+        (`observation_seconds`: the environment's time, not the policy's)."""
+        start = time.perf_counter()
+        image = self._render_map()
+        self.observation_seconds = time.perf_counter() - start
+        return {"map": image}
 
     def pairs(self) -> list[tuple[int, int]]:
         """Every unordered pair (i < j) of candidates on different handles, in index order."""
@@ -116,7 +120,7 @@ class CEPolicy:
     name = "ce"
 
     def __init__(self, model: str | Path = BUNDLED_MODEL):
-        self.model_path = str(model)
+        self.model = _model(str(model))  # loaded once per process, before any episode's clock runs
 
     def order(self, query):
         import torch
@@ -126,7 +130,7 @@ class CEPolicy:
         V, G, handle = model_inputs(query.scenario, query.candidates)
         image = torch.from_numpy(np.ascontiguousarray(query.observation["map"])).permute(2, 0, 1)
         with torch.inference_mode():
-            return rank(_model(self.model_path), image, torch.from_numpy(V), torch.from_numpy(G), torch.from_numpy(handle))
+            return rank(self.model, image, torch.from_numpy(V), torch.from_numpy(G), torch.from_numpy(handle))
 
 
 @lru_cache(maxsize=2)
@@ -151,11 +155,7 @@ def load_policy(spec: str, model: str | Path | None = None, flag: str = "--polic
     """A policy by name (ce, random, brute_force, oracle) or MODULE:CLASS; InputError naming
     `flag` when it cannot be made. `model` is the CE checkpoint (default: the bundled one)."""
     if spec == "ce":
-        if model is not None:
-            from cograsp_ms.ce.checkpoint import read_checkpoint
-
-            read_checkpoint(model)  # a bad file fails here, before any work
-        return CEPolicy(model or BUNDLED_MODEL)
+        return CEPolicy(model or BUNDLED_MODEL)  # a bad checkpoint raises CheckpointError here, before any work
     builtin = {"random": RandomPolicy, "brute_force": BruteForcePolicy, "oracle": OraclePolicy}
     if spec in builtin:
         return builtin[spec]()

@@ -29,9 +29,9 @@ def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
     m = len(query.candidates)
     pairs, elapsed, out = iter(policy.order(query)), 0.0, []
     while len(out) < attempts:
-        start = time.perf_counter()
+        start, rendering = time.perf_counter(), query.observation_seconds
         pair = next(pairs, None)
-        policy_s = time.perf_counter() - start
+        policy_s = time.perf_counter() - start - (query.observation_seconds - rendering)
         if pair is None:
             break
         i, j = _checked(pair, m, policy.name)
