@@ -13,9 +13,10 @@ arguments, given to `cograsp evaluate --policy MODULE:CLASS`:
 
     class Widest:
         name = "widest"
+
         def order(self, query):
-            dist = lambda p: np.hypot(*np.subtract(query.candidates[p[0]].base_pose[:2], query.candidates[p[1]].base_pose[:2]))
-            return sorted(query.pairs(), key=dist, reverse=True)
+            xy = np.array([c.base_pose[:2] for c in query.candidates])
+            return sorted(query.pairs(), key=lambda p: -np.linalg.norm(xy[p[0]] - xy[p[1]]))
 
 Nothing here imports torch or the simulator until a CE policy ranks (issue 14's
 demonstration datasets reuse these policies in planner-only processes).

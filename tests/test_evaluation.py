@@ -114,3 +114,13 @@ def test_policies_and_protocol_import_without_torch_or_the_simulator():
             "print([m for m in ('torch', 'sapien', 'mani_skill') if m in sys.modules])")  # fmt: skip
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "[]", out.stderr[-2000:]
+
+
+def test_video_inset_maps_world_to_the_map_image_and_sizes_parse():
+    from cograsp_ms.video import parse_size, to_pixels
+
+    # image up = world +x, image right = world -y (the map camera's convention)
+    assert to_pixels([[5.0, 0.0], [0.0, 5.0], [0.0, 0.0]], (0.0, 0.0, 10.0), 100).tolist() == [[50, 0], [0, 50], [50, 50]]
+    assert parse_size("1280x720") == (1280, 720)
+    with pytest.raises(ValueError):
+        parse_size("1280")

@@ -40,9 +40,14 @@ def summarise(episodes: list[dict], names: list[str], ks: list[int]) -> dict:
     out["per_object"] = _grouped(by_policy, lambda e: e["object"], top)
     out["per_table"] = _grouped(by_policy, lambda e: f"{e['scene']}/t{e['table']}", top)
     out["agreement"] = agreement(episodes)
-    out["reasons"] = {n: dict(Counter(a["reason"] for e in eps for a in e["attempts"] if not a["success"]).most_common()) for n, eps in by_policy.items()}
+    out["reasons"] = {n: dict(Counter(_failure(a) for e in eps for a in e["attempts"] if not a["success"]).most_common()) for n, eps in by_policy.items()}
     out["cost_to_success"] = cost_to_success(by_policy)
     return out
+
+
+def _failure(attempt: dict) -> str:
+    """A failed attempt's reason; an unplannable pair's with the planner's reason."""
+    return attempt["reason"] if attempt["executed"] else f"{attempt['reason']}/{attempt['planned']}"
 
 
 def _grouped(by_policy: dict, key, k: int) -> dict:
