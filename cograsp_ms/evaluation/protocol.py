@@ -27,7 +27,7 @@ def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
     `execute(i, j, plan)` runs a planned pair and returns (ExecutionResult-like with
     `success`, `reason`, `wall_seconds` and `to_json()`, video path or None)."""
     m = len(query.candidates)
-    pairs, elapsed, out = iter(policy.order(query)), 0.0, []
+    pairs, elapsed, out = _lazy(policy, query), 0.0, []
     while len(out) < attempts:
         start, rendering = time.perf_counter(), query.observation_seconds
         pair = next(pairs, None)
@@ -60,6 +60,11 @@ def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
         "seconds_to_success": out[first - 1]["elapsed_s"] if first else None,
         "planner_calls": query.planner_calls, "seconds": elapsed,
     }  # fmt: skip
+
+
+def _lazy(policy, query):
+    """The policy's order, computed at the first `next` (so its time counts as the policy's)."""
+    yield from policy.order(query)
 
 
 def _checked(pair, m: int, name: str) -> tuple[int, int]:
