@@ -31,4 +31,4 @@ def test_demo_writes_video_and_summary(tmp_path):
     assert video.is_file() and video.stat().st_size > 10_000
     assert json.loads((out_dir / "summary.json").read_text()) == result
     # nothing half-written is left behind
-    assert sorted(p.name for p in out_dir.iterdir()) == sorted([video.name, "summary.json"])
+    assert sorted(p.name for p in out_dir.iterdir()) == sorted([video.name, "summary.json", "summary.png"])
