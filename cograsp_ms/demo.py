@@ -11,6 +11,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from cograsp_ms.recording import VIDEO_SIZE
 from cograsp_ms.writing import write_json_atomic
 
 DEMO_SCENARIO = ("lab_bar", 0, 0)
@@ -18,7 +19,7 @@ DEMO_SCENARIO = ("lab_bar", 0, 0)
 TOP = 5
 
 
-def run_demo(out: str | Path, video_size: tuple[int, int] = (1280, 720)) -> dict:
+def run_demo(out: str | Path, video_size: tuple[int, int] = VIDEO_SIZE) -> dict:
     from cograsp_ms.candidates import grasp_candidates
     from cograsp_ms.dataset.record import MapRenderer
     from cograsp_ms.dataset.splits import load_split

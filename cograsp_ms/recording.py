@@ -16,6 +16,9 @@ from pathlib import Path
 
 from cograsp_ms.writing import remove_stale, staging_prefix
 
+VIDEO_SIZE = (1280, 720)
+"""Default video resolution: the robots' grasps stay legible (video.py frames them large)."""
+
 
 class Filming:
     def __init__(self, env, video_dir: str | Path | None, name: str):

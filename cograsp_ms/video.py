@@ -17,7 +17,8 @@ import cv2
 import gymnasium as gym
 import numpy as np
 
-DEFAULT_SIZE = (1280, 720)
+from cograsp_ms.recording import VIDEO_SIZE
+
 ELEVATION = np.deg2rad(58.0)
 """Camera elevation: steep enough to see over the walls next to the robots."""
 MARGIN = 0.9
@@ -34,7 +35,7 @@ class VideoSettings:
     at the first frame."""
 
     folder: str
-    size: tuple[int, int] = DEFAULT_SIZE
+    size: tuple[int, int] = VIDEO_SIZE
     map_image: np.ndarray | None = None
     name: str | None = None
 

@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 
 from cograsp_ms.progress import terminal_progress
+from cograsp_ms.recording import VIDEO_SIZE
 
 
 def _positive(text: str) -> int:
@@ -40,7 +41,7 @@ def add_parsers(sub, add_output) -> None:
     add_output(p, "--videos", folder=True, default=None, help="film the evaluated policy's executions into this folder")
     p.add_argument("--video-episodes", type=_positive, default=3, help="film the first N scenarios (default 3)")
     p.add_argument("--video-failures", action="store_true", help="film every scenario, keep only failed executions")
-    p.add_argument("--video-size", type=_size, default=(1280, 720), metavar="WxH", help="video resolution (default 1280x720)")
+    p.add_argument("--video-size", type=_size, default=VIDEO_SIZE, metavar="WxH", help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})")
     p.set_defaults(handler=_evaluate)
 
 

@@ -118,7 +118,7 @@ def write_report(out_dir: str | Path, summary: dict, episodes: list[dict], title
     top = max(ks)
     lines += ["", f"## Per object and per table (success@{top})", "", "![per object and table](success_by_group.png)", "",
               "![success vs candidates](success_vs_candidates.png)", ""]  # fmt: skip
-    lines += [f"| group | scenarios | mean m | " + " | ".join(names) + " |", "|---" * (3 + len(names)) + "|"]
+    lines += ["| group | scenarios | mean m | " + " | ".join(names) + " |", "|---" * (3 + len(names)) + "|"]
     for group in ("per_object", "per_table"):
         for g, row in summary[group].items():
             lines.append(f"| {g} | {row['scenarios']} | {row['mean_m']:.0f} | " + " | ".join(_pct(row.get(n)) for n in names) + " |")

@@ -14,11 +14,13 @@ import os
 import time
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 
 from cograsp_ms.evaluation.episodes import EpisodeStore
 from cograsp_ms.evaluation.protocol import run_episode
 from cograsp_ms.provenance import code_info, file_sha256, provenance
+from cograsp_ms.recording import VIDEO_SIZE
 
 EPISODES = "episodes.jsonl"
 
@@ -38,7 +40,7 @@ class EvaluationSettings:
     """Film the evaluated policy's attempts in the first N scenarios of the split ..."""
     video_failures: bool = False
     """... or only its failed executions (every execution is filmed, successes deleted)."""
-    video_size: tuple[int, int] = (1280, 720)
+    video_size: tuple[int, int] = VIDEO_SIZE
 
     def comparable(self, split) -> dict:
         """What must match for episodes to be pooled (the header of the episodes file)."""
@@ -61,8 +63,6 @@ def _map(entry):
 
 def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies: list[str]) -> list[dict]:
     """The episodes of one split scenario, one per policy spec in `policies`."""
-    from functools import lru_cache
-
     from cograsp_ms.candidates import grasp_candidates
     from cograsp_ms.execution import execute_plan
     from cograsp_ms.oracle import FeasibilityOracle
