@@ -4,14 +4,14 @@ Per scenario, in split order: its grasp candidates, the pair policy's order (the
 evaluation's policies, policies/pair_policies.py; random by default, seeded per
 scenario), each pair planned in that order and the first `per_scenario` feasible ones
 executed in full physics and recorded (episode.py) into the journal (journal.py); once
-every scenario is in, the trajectory files are assembled (files.py). Same command after a kill: it goes on
-where it stopped. Same split, seed and settings: the same files, byte for byte.
+every scenario is in, the trajectory files are assembled (files.py). Same command after
+a kill: it goes on where it stopped. Same split, seed and settings: the same files, byte
+for byte, for any worker count or number of interruptions.
 """
 
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections import Counter
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -22,6 +22,7 @@ import numpy as np
 
 from cograsp_ms import __version__
 from cograsp_ms.dataset.splits import Split
+from cograsp_ms.dataset.store import _difference
 from cograsp_ms.demos import episode
 from cograsp_ms.demos.actions import AGENT_KEYS, action_layout
 from cograsp_ms.demos.files import write_trajectories
@@ -58,7 +59,8 @@ def identity(split: Split, options: DemoOptions, count: int) -> dict:
 
     model = (options.model or BUNDLED_MODEL) if options.policy == "ce" else None
     ident = {"format": "cograsp-ms-demos", "split_name": split.name, "split_sha256": split.sha256, "scenarios": count,
-             "policy": options.policy, "model_sha256": file_sha256(model) if model else None, "per_scenario": options.per_scenario, "obs_mode": options.obs_mode, "map_size": options.map_size,
+             "policy": options.policy, "model_sha256": file_sha256(model) if model else None,
+             "per_scenario": options.per_scenario, "obs_mode": options.obs_mode, "map_size": options.map_size,
              "seed": options.seed, "keep_failed": options.keep_failed, "planner_config": asdict(FAST),
              "package_version": __version__}  # fmt: skip
     return json.loads(json.dumps(ident))  # as it reads back (tuples become lists)
@@ -126,6 +128,7 @@ def collect(split: Split, out: str | Path, options: DemoOptions, progress=None) 
     _assemble(out, split, entries, options, ident, journal, results)
     journal.remove()
     episodes = [r for index in sorted(results) for r in results[index]]
+
     def mean(key: str) -> float | None:
         return float(np.mean([r[key] for r in episodes])) if episodes else None
 
@@ -186,11 +189,12 @@ def _summary(out: Path, episodes: list[dict], start: float) -> dict:
 
 def _finished(out: Path, ident: dict, start: float) -> dict:
     """The summary of a finished run with this identity (from its files)."""
-    files = [json.loads(p.read_text()) for p in (out / f"{KEPT}.json", out / f"{FAILED}.json") if p.exists()]
-    theirs = files[0].get("cograsp", {}).get("run")
+    try:
+        files = [json.loads(p.read_text()) for p in (out / f"{KEPT}.json", out / f"{FAILED}.json") if p.exists()]
+        theirs = files[0].get("cograsp", {}).get("run")
+    except (OSError, ValueError, AttributeError) as err:
+        raise SpecError(f"{out / KEPT}.json: not readable as demonstrations ({err}); pass --overwrite to replace it") from None
     if theirs != ident:
-        from cograsp_ms.dataset.store import _difference
-
         raise SpecError(f"{out}: demonstrations of another run ({_difference(theirs, ident)}); pass --overwrite to replace them")
     episodes = [{**e["execution"], **e} for f in files for e in f["episodes"]]
     return {**_summary(out, episodes, start), "resumed_episodes": 0, "seconds_per_demo": None, "cpu_seconds_per_demo": None}
