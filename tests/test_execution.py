@@ -8,6 +8,7 @@ import pytest
 
 from cograsp_ms.execution import execute_pair, make_env
 from cograsp_ms.oracle import FeasibilityOracle
+from cograsp_ms.planning.planner import FAST
 from cograsp_ms.planning.trajectory import TimedTrajectory
 from cograsp_ms.planning.formation import relative_pose
 from cograsp_ms.policies.transport_executor import ExecutionResult, ObjectFeedback, Tracking, TransportExecutor
@@ -65,6 +66,22 @@ def test_pair_whose_base_must_swing_carries_the_object(tmp_path):
     i, j = next((i, j) for i in range(m) for j in range(i + 1, m) if oracle.plan(i, j)[1] == "ok_swing")
     result, _ = execute_pair(scenario, i, j, oracle=oracle)
     assert_succeeded_on_plan(result, phases={"lift", "carry", "swing", "lower"})
+
+
+@pytest.mark.slow
+def test_tight_passage_pair_keeps_the_object_within_the_planner_clearance():
+    """A swinging pair through the L corridor (0.9 m, a 0.7 m door at its end) planned with
+    under 2 cm to spare: it succeeds, and in no phase does the object run as far off its
+    plan as the clearance the planner kept for it."""
+    scenario = Scenario.load("l_corridor", "lab_bar", 1, 0)
+    oracle = FeasibilityOracle(scenario)
+    plan, reason = oracle.plan(1, 11)
+    assert plan is not None and reason == Reason.OK_SWING
+    assert plan.verify(scenario).min_clearance_m < 0.02
+    result, _ = execute_pair(scenario, 1, 11, oracle=oracle)
+    assert_succeeded_on_plan(result, phases={"lift", "carry", "swing", "lower"})
+    for stats in result.tracking_by_phase.values():
+        assert stats["object_pos_err_max_m"] < FAST.object_clearance, stats
 
 
 def test_trajectory_forced_through_a_wall_fails_with_collision():
