@@ -3,6 +3,7 @@
 import json
 from types import SimpleNamespace
 
+import cv2
 import pytest
 
 from cograsp_ms.cli import main
@@ -93,7 +94,7 @@ def test_bad_policy_exits_2_before_work(capsys):
 
 def test_user_policy_evaluates_a_tiny_split_in_physics_and_resumes(tmp_path, capsys):
     args = ["evaluate", "--split", "smoke", "--limit", "1", "--k", "1", "--policy", "test_evaluation:FirstFeasible",
-            "--baselines", "--out", str(tmp_path), "--json"]  # fmt: skip
+            "--baselines", "--out", str(tmp_path), "--videos", str(tmp_path / "videos"), "--video-size", "320x192", "--json"]  # fmt: skip
     assert main(args) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["policy"] == "first_feasible" and result["episodes"] == 1
@@ -102,6 +103,11 @@ def test_user_policy_evaluates_a_tiny_split_in_physics_and_resumes(tmp_path, cap
     assert header["settings"]["split"] == "smoke" and header["provenance"]["git_commit"]
     assert episodes[0]["attempts"][0]["reason"] == "ok" and episodes[0]["planner_calls"] >= 1
     assert (tmp_path / "report.md").is_file() and (tmp_path / "success_by_group.png").is_file()
+    video = episodes[0]["attempts"][0]["video"]
+    capture = cv2.VideoCapture(video)
+    assert (capture.get(cv2.CAP_PROP_FRAME_WIDTH), capture.get(cv2.CAP_PROP_FRAME_HEIGHT)) == (320, 192)
+    assert capture.get(cv2.CAP_PROP_FRAME_COUNT) > 100
+    assert "(videos/0000_lab_lab_bar_t0_y0of24_pair" in (tmp_path / "report.md").read_text()
     assert main(args) == 0  # everything on file: nothing is run again, the report is rebuilt
     assert len(read_episodes(tmp_path / "episodes.jsonl")[1]) == 1
 
@@ -122,5 +128,6 @@ def test_video_inset_maps_world_to_the_map_image_and_sizes_parse():
     # image up = world +x, image right = world -y (the map camera's convention)
     assert to_pixels([[5.0, 0.0], [0.0, 5.0], [0.0, 0.0]], (0.0, 0.0, 10.0), 100).tolist() == [[50, 0], [0, 50], [50, 50]]
     assert parse_size("1280x720") == (1280, 720)
-    with pytest.raises(ValueError):
-        parse_size("1280")
+    for bad in ("1280", "1280x721", "32x32"):
+        with pytest.raises(ValueError):
+            parse_size(bad)
