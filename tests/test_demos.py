@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from cograsp_ms import cli
+from cograsp_ms.specs import SpecError
 
 DEMOS = ["demos", "--split", "smoke", "--limit", "1", "--per-scenario", "2", "--seed", "2", "--workers", "1"]
 """Two short carries (about 22 s each) of the first smoke scenario."""
@@ -41,6 +42,42 @@ def test_bad_obs_mode_is_named(capsys, tmp_path):
     with pytest.raises(SystemExit) as stop:
         cli.main(["demos", "--split", "smoke", "--out", str(tmp_path / "d"), "--obs-mode", "rgbx"])
     assert stop.value.code == 2 and "--obs-mode" in capsys.readouterr().err
+
+
+def test_files_are_assembled_alike_and_failures_kept_only_on_request(monkeypatch, tmp_path):
+    """Journal and assembly without physics: `record` replaced by one that writes a tiny
+    episode and fails every second one."""
+    from cograsp_ms.dataset.splits import load_split
+    from cograsp_ms.demos import collect, episode
+
+    def fake_record(scenario, pair, plan, seed, folder, obs_mode, map_size):
+        calls.append(seed)
+        with h5py.File(folder / "episode.h5", "w") as f:
+            f.create_dataset("traj_0/actions", data=np.full((3, 26), len(calls), np.float32))
+        (folder / "episode.json").write_text(json.dumps({"episodes": [{"episode_id": 0, "episode_seed": seed, "elapsed_steps": 3}]}))
+        ok = len(calls) % 2 == 1
+        return {"success": ok, "reason": "ok" if ok else "grasp_slip", "max_slip_m": 0.001, "seconds": 1.0, "cpu_seconds": 1.0}
+
+    monkeypatch.setattr(episode, "record", fake_record)
+    split, files = load_split("smoke"), []
+    for run in ("a", "b"):
+        calls = []
+        options = collect.DemoOptions(per_scenario=3, limit=1, keep_failed=run == "a")
+        summary = collect.collect(split, tmp_path / run, options)
+        assert (summary["demonstrations"], summary["failed"], summary["reasons"]) == (2, 1, {"ok": 2, "grasp_slip": 1})
+        files.append({p.name: p.read_bytes() for p in (tmp_path / run).iterdir()})
+    assert sorted(files[0]) == ["failed.h5", "failed.json", "trajectory.h5", "trajectory.json"]
+    assert files[0]["trajectory.h5"] == files[1]["trajectory.h5"] and sorted(files[1]) == ["trajectory.h5", "trajectory.json"]
+    failed = json.loads(files[0]["failed.json"])["episodes"]
+    assert [(e["episode_id"], e["success"], e["reason"]) for e in failed] == [(0, False, "grasp_slip")]
+    assert "seconds" not in failed[0]["execution"] and failed[0]["execution"]["max_slip_m"] == 0.001
+    kept = json.loads(files[0]["trajectory.json"])["episodes"]
+    assert [e["episode_id"] for e in kept] == [0, 1] and len({e["episode_seed"] for e in kept}) == 2
+    calls = []
+    assert collect.collect(split, tmp_path / "b", collect.DemoOptions(per_scenario=3, limit=1))["demonstrations"] == 2
+    assert calls == []  # a finished run is read back, not recorded again
+    with pytest.raises(SpecError, match="per_scenario"):
+        collect.collect(split, tmp_path / "b", collect.DemoOptions(per_scenario=2, limit=1))
 
 
 def _kill_after_first_episode(out):

@@ -44,7 +44,8 @@ def env_kwargs(scenario, obs_mode: str, map_size: int) -> dict:
 
 
 def reset_kwargs(scenario, pair, seed: int) -> dict:
-    return dict(seed=int(seed), options=dict(scenario=scenario_kwargs(scenario), robot_poses=[[float(v) for v in c.base_pose] for c in pair]))
+    poses = [[float(v) for v in c.base_pose] for c in pair]
+    return dict(seed=int(seed), options=dict(scenario=scenario_kwargs(scenario), robot_poses=poses))
 
 
 def record(scenario, pair, plan, seed: int, folder: Path, obs_mode: str, map_size: int) -> dict:
