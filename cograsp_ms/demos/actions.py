@@ -13,7 +13,6 @@ sending the env's own Dict actions.
 from __future__ import annotations
 
 import gymnasium as gym
-import torch
 
 from cograsp_ms import robot_model
 
@@ -22,9 +21,8 @@ AGENT_KEYS = ("dingo_gen3lite-0", "dingo_gen3lite-1")
 AGENT_FIELDS = ("base_x", "base_y", "base_yaw", "base_vx", "base_vy", "base_wz", *robot_model.ARM_JOINTS, "gripper")
 
 
-def action_layout(agent_keys) -> list[str]:
-    """Name of each entry of the flat action, e.g. 'dingo_gen3lite-1/joint_3'."""
-    return [f"{key}/{name}" for key in agent_keys for name in AGENT_FIELDS]
+ACTION_LAYOUT = [f"{key}/{name}" for key in AGENT_KEYS for name in AGENT_FIELDS]
+"""Name of each entry of the flat action, e.g. 'dingo_gen3lite-1/joint_3'."""
 
 
 class DictActions(gym.Wrapper):
@@ -33,7 +31,11 @@ class DictActions(gym.Wrapper):
 
     def __init__(self, env):
         super().__init__(env)
-        self.keys = list(env.unwrapped.single_action_space.keys())
+        keys = tuple(env.unwrapped.single_action_space.keys())
+        if keys != AGENT_KEYS:
+            raise ValueError(f"expected the agents {AGENT_KEYS} (the documented action layout), the env has {keys}")
 
     def step(self, action):
-        return self.env.step(torch.cat([torch.as_tensor(action[k]).reshape(1, -1) for k in self.keys], dim=1))
+        import torch  # here, so the layout above is importable without the simulator's stack
+
+        return self.env.step(torch.cat([torch.as_tensor(action[k]).reshape(1, -1) for k in AGENT_KEYS], dim=1))

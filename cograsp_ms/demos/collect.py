@@ -24,7 +24,7 @@ from cograsp_ms import __version__
 from cograsp_ms.dataset.splits import Split
 from cograsp_ms.dataset.store import _difference
 from cograsp_ms.demos import episode
-from cograsp_ms.demos.actions import AGENT_KEYS, action_layout
+from cograsp_ms.demos.actions import ACTION_LAYOUT
 from cograsp_ms.demos.files import write_trajectories
 from cograsp_ms.demos.journal import Journal
 from cograsp_ms.planning.planner import FAST
@@ -161,7 +161,7 @@ def _assemble(out: Path, split: Split, entries, options: DemoOptions, ident: dic
         "env_info": {"env_id": episode.ENV_ID, "env_kwargs": episode.env_kwargs(entries[0].load(), options.obs_mode, options.map_size),
                      "max_episode_steps": episode.MAX_EPISODE_STEPS},
         "commit_info": None, "source_type": "motionplanning", "source_desc": episode.SOURCE_DESC,
-        "cograsp": {"run": ident, "split_source": split.source, "action_layout": action_layout(AGENT_KEYS), **code_info(),
+        "cograsp": {"run": ident, "split_source": split.source, "action_layout": ACTION_LAYOUT, **code_info(),
                     "dependencies": dependency_versions()},
     }  # fmt: skip
     chosen = {KEPT: [], FAILED: []}
