@@ -78,3 +78,20 @@ def test_maniskill_demo_script_runs_our_task():
     out = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "truncated tensor([True])" in out.stdout
+
+
+def test_base_turns_past_two_pi_without_wrapping():
+    """A carry may turn a base by more than 2 pi from zero: its yaw joint must follow a pose
+    target past 2 pi (PhysX wraps a continuous joint there, and the base spun a full turn)."""
+    env = make_empty(control_mode="pd_joint_pos_base_pose")
+    env.reset(seed=0)
+    agent = env.unwrapped.agent
+    arm = agent.robot.get_qpos()[0, 3:9].numpy()
+    readings = []
+    for k in range(450):
+        target = 2.0 + 0.01 * k  # rad, passing 2 pi at step 229
+        env.step(torch.tensor(np.concatenate([[0.0, 0.0, target], [0.0, 0.0, 0.5], arm, [0.0]]), dtype=torch.float32)[None])
+        readings.append((target, float(agent.robot.get_qpos()[0, 2])))
+    env.close()
+    after_start = np.array(readings[100:])
+    assert np.abs(after_start[:, 1] - after_start[:, 0]).max() < 0.1

@@ -31,11 +31,14 @@
     <origin xyz="0 0 0" rpy="0 0 0"/><axis xyz="0 1 0"/>
     <limit lower="-100" upper="100" effort="1000" velocity="1.3"/>
   </joint>
-  <joint name="root_z_rotation_joint" type="continuous">
+  <!-- revolute with wide limits, not continuous: SAPIEN loads a continuous joint as a
+       PhysX revolute joint, whose position wraps at +-2 pi (a pose target past it spins the
+       base a full turn); a limited revolute joint is loaded unwrapped -->
+  <joint name="root_z_rotation_joint" type="revolute">
     <parent link="root_y_link"/><child link="base_link"/>
     <!-- base_link sits 0.014855 m above the floor: wheel radius 0.05 - wheel z 0.035145 -->
     <origin xyz="0 0 0.014855" rpy="0 0 0"/><axis xyz="0 0 1"/>
-    <limit effort="1000" velocity="4.0"/>
+    <limit lower="-100" upper="100" effort="1000" velocity="4.0"/>
   </joint>
 
   <!-- ================= Dingo-O chassis ================= -->
