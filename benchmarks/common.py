@@ -48,7 +48,8 @@ def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tr
     turn at a random table and yaw each: up to `tries` random pairs that need planning are
     planned, and up to `per_scenario` of the feasible ones (with `swinging`, only those the
     refinement plans with a swing) are drawn, weighted towards tight plans (clearance under
-    TIGHT_CLEARANCE), swings and fallback-lattice candidates."""
+    TIGHT_CLEARANCE), swings and fallback-lattice candidates; a pair is yielded once."""
+    seen = set()
     for draw in itertools.count():
         scenario = random_scenario(entries[draw % len(entries)], rng)
         oracle = FeasibilityOracle(scenario)
@@ -57,7 +58,9 @@ def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tr
         for k in rng.permutation(len(eligible))[:tries]:
             i, j = eligible[k]
             plan, reason = oracle.plan(i, j)
-            if plan is not None and (reason == Reason.OK_SWING or not swinging):
+            key = (scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), i, j)
+            if plan is not None and (reason == Reason.OK_SWING or not swinging) and key not in seen:
+                seen.add(key)
                 found.append((i, j, plan))
         if not found:
             continue
