@@ -64,7 +64,7 @@ class Journal:
             except (OSError, ValueError):
                 theirs = None
             if theirs != self.identity:
-                raise SpecError(f"{self.folder}: an unfinished run with other settings ({_difference(theirs, self.identity)}); "
+                raise SpecError(f"{self.folder}: an unfinished run with other settings ({settings_difference(theirs, self.identity)}); "
                                 "rerun its command, or pass --overwrite")  # fmt: skip
         elif self.folder.exists():
             shutil.rmtree(self.folder)
@@ -126,7 +126,9 @@ def reason_names() -> list[str]:
     return [str(r) for r in Reason]
 
 
-def _difference(theirs, ours: dict) -> str:
+def settings_difference(theirs, ours: dict) -> str:
+    """Which settings of an unfinished or finished run differ from ours, for the error that
+    refuses to mix them (datasets and demonstrations alike)."""
     if not isinstance(theirs, dict):
         return "no readable run.json"
     keys = [k for k in ours if theirs.get(k) != ours[k]] + [k for k in theirs if k not in ours]

@@ -22,7 +22,7 @@ import numpy as np
 
 from cograsp_ms import __version__
 from cograsp_ms.dataset.splits import Split
-from cograsp_ms.dataset.store import _difference
+from cograsp_ms.dataset.store import settings_difference
 from cograsp_ms.demos import episode
 from cograsp_ms.demos.actions import ACTION_LAYOUT
 from cograsp_ms.demos.files import write_trajectories
@@ -195,6 +195,6 @@ def _finished(out: Path, ident: dict, start: float) -> dict:
     except (OSError, ValueError, AttributeError) as err:
         raise SpecError(f"{out / KEPT}.json: not readable as demonstrations ({err}); pass --overwrite to replace it") from None
     if theirs != ident:
-        raise SpecError(f"{out}: demonstrations of another run ({_difference(theirs, ident)}); pass --overwrite to replace them")
+        raise SpecError(f"{out}: demonstrations of another run ({settings_difference(theirs, ident)}); pass --overwrite to replace them")
     episodes = [{**e["execution"], **e} for f in files for e in f["episodes"]]
     return {**_summary(out, episodes, start), "resumed_episodes": 0, "seconds_per_demo": None, "cpu_seconds_per_demo": None}

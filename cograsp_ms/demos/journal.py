@@ -15,7 +15,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from cograsp_ms.dataset.store import _difference
+from cograsp_ms.dataset.store import settings_difference
 from cograsp_ms.specs import SpecError
 from cograsp_ms.writing import remove_stale, staging_prefix, write_json_atomic
 
@@ -40,7 +40,7 @@ class Journal:
             except (OSError, ValueError):
                 theirs = None
             if theirs != self.identity:
-                raise SpecError(f"{self.folder}: an unfinished run with other settings ({_difference(theirs, self.identity)}); "
+                raise SpecError(f"{self.folder}: an unfinished run with other settings ({settings_difference(theirs, self.identity)}); "
                                 "rerun its command, or pass --overwrite")  # fmt: skip
         self.folder.mkdir(parents=True, exist_ok=True)
         write_json_atomic(run, self.identity)
