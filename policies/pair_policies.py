@@ -47,16 +47,17 @@ class PairQuery:
     def __init__(self, scenario, candidates, seed, render_map: Callable[[], np.ndarray], planner):
         self.scenario, self.candidates, self.seed = scenario, candidates, seed
         self._render_map, self._planner = render_map, planner
-        self.planner_calls, self.plan_seconds, self.observation_seconds = 0, 0.0, 0.0
+        self.planner_calls, self.plan_seconds = 0, 0.0
+        self.observation_seconds, self.observation_cpu_seconds = 0.0, 0.0
         self._plans: dict[tuple[int, int], tuple] = {}
 
     @cached_property
     def observation(self) -> dict:
         """{"map": (H, W, 3) uint8}: the task's map_camera image, rendered on first use
         (`observation_seconds`: the environment's time, not the policy's)."""
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         image = self._render_map()
-        self.observation_seconds = time.perf_counter() - start
+        self.observation_seconds, self.observation_cpu_seconds = time.perf_counter() - start, time.process_time() - cpu
         return {"map": image}
 
     def pairs(self) -> list[tuple[int, int]]:

@@ -6,7 +6,9 @@ planned pair through `execute`; stop at the first physical success or after `att
 pairs. success@k for every k comes from this one sequence (the first success is attempt
 number <= k), and the planner calls and seconds spent until that success come with it.
 Time counts the policy's own work (ranking, or planning inside the policy), planning and
-execution; rendering the map observation is the environment's, not the policy's.
+execution; rendering the map observation is the environment's, not the policy's. Wall
+seconds (the executor's run) come with this process's CPU seconds (everything it did for
+the episode, env creation included), which a machine shared with other jobs distorts less.
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
     `execute(i, j, plan)` runs a planned pair and returns (ExecutionResult-like with
     `success`, `reason`, `wall_seconds` and `to_json()`, video path or None)."""
     m = len(query.candidates)
-    pairs, elapsed, out = _lazy(policy, query), 0.0, []
+    pairs, elapsed, out, cpu = _lazy(policy, query), 0.0, [], time.process_time()
     while len(out) < attempts:
         start, rendering = time.perf_counter(), query.observation_seconds
         pair = next(pairs, None)
@@ -49,6 +51,7 @@ def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
                            video=video, **{k: details[k] for k in EXECUTION_FIELDS})  # fmt: skip
         elapsed += policy_s + plan_s + attempt["execute_s"]
         attempt["elapsed_s"] = elapsed
+        attempt["elapsed_cpu_s"] = time.process_time() - cpu - query.observation_cpu_seconds
         attempt["planner_calls"] = query.planner_calls
         out.append(attempt)
         if attempt["success"]:
@@ -58,6 +61,7 @@ def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
         "policy": policy.name, "m": m, "attempts": out, "success": first is not None, "first_success": first,
         "planner_calls_to_success": out[first - 1]["planner_calls"] if first else None,
         "seconds_to_success": out[first - 1]["elapsed_s"] if first else None,
+        "cpu_seconds_to_success": out[first - 1]["elapsed_cpu_s"] if first else None,
         "planner_calls": query.planner_calls, "seconds": elapsed,
     }  # fmt: skip
 

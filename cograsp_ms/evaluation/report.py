@@ -67,18 +67,26 @@ def agreement(episodes: list[dict]) -> dict:
     return {"executed": n, "succeeded": n - len(disagree), "rate": (n - len(disagree)) / n if n else None, "disagreements": disagree}
 
 
+COSTS = (("planner_calls", "planner_calls_to_success"), ("seconds", "seconds_to_success"), ("cpu_seconds", "cpu_seconds_to_success"))
+
+
 def cost_to_success(by_policy: dict) -> dict:
-    """Mean and median planner calls and seconds until the first success, over the
-    scenarios where every policy succeeded (so the numbers compare like with like)."""
-    succeeded = [{e["index"] for e in eps if e["success"]} for eps in by_policy.values()]
-    common = set.intersection(*succeeded) if succeeded else set()
-    out = {"scenarios": len(common)}
-    for name, eps in by_policy.items():
-        rows = [e for e in eps if e["index"] in common]
-        calls = [e["planner_calls_to_success"] for e in rows]
-        seconds = [e["seconds_to_success"] for e in rows]
-        out[name] = {"planner_calls_mean": _stat(np.mean, calls), "planner_calls_median": _stat(np.median, calls),
-                     "seconds_mean": _stat(np.mean, seconds), "seconds_median": _stat(np.median, seconds)}  # fmt: skip
+    """Per other policy: mean and median planner calls, wall and CPU seconds until the first
+    success of it and of the evaluated policy (the first), over the scenarios where both
+    succeeded, so each comparison is like with like."""
+    (first, first_eps), *others = by_policy.items()
+    out = {}
+    for name, eps in others:
+        common = {e["index"] for e in first_eps if e["success"]} & {e["index"] for e in eps if e["success"]}
+        out[name] = {"scenarios": len(common), **{n: _costs([e for e in v if e["index"] in common]) for n, v in ((first, first_eps), (name, eps))}}
+    return out
+
+
+def _costs(rows: list[dict]) -> dict:
+    out = {}
+    for cost, field in COSTS:
+        values = [e.get(field) for e in rows if e.get(field) is not None]
+        out[f"{cost}_mean"], out[f"{cost}_median"] = _stat(np.mean, values), _stat(np.median, values)
     return out
 
 
@@ -103,12 +111,13 @@ def write_report(out_dir: str | Path, summary: dict, episodes: list[dict], title
              f"within the first k pairs of the policy's order (an unplannable pair is a failed attempt).", "",
              "| policy | " + " | ".join(f"success@{k}" for k in ks) + " |", "|---" * (len(ks) + 1) + "|"]  # fmt: skip
     lines += [f"| {n} | " + " | ".join(_pct(summary["policies"][n][f"top{k}"]) for k in ks) + " |" for n in names]
-    cost = summary["cost_to_success"]
-    lines += ["", f"## Planner calls and seconds to the first physical success ({cost['scenarios']} scenarios where every policy succeeded)", "",
-              "| policy | planner calls (mean / median) | seconds (mean / median) |", "|---|---|---|"]  # fmt: skip
-    for n in names:
-        c = cost[n]
-        lines.append(f"| {n} | {_num(c['planner_calls_mean'])} / {_num(c['planner_calls_median'])} | {_num(c['seconds_mean'])} / {_num(c['seconds_median'])} |")
+    lines += ["", "## Planner calls and seconds to the first physical success", "",
+              "On the scenarios where both policies succeeded; mean / median.", "",
+              "| policy | scenarios | planner calls | wall seconds | CPU seconds |", "|---|---|---|---|---|"]  # fmt: skip
+    for other, cost in summary["cost_to_success"].items():
+        for n in (names[0], other):
+            c = cost[n]
+            lines.append(f"| {n if n == other else f'{n} (vs {other})'} | {cost['scenarios']} | " + " | ".join(f"{_num(c[f'{k}_mean'])} / {_num(c[f'{k}_median'])}" for k, _ in COSTS) + " |")
     figures = {"success_by_group.png": _by_group, "success_vs_candidates.png": _vs_candidates, "reasons.png": _reasons}
     for name, draw in figures.items():
         fig = draw(plt, summary, episodes, names)
