@@ -57,19 +57,7 @@ class Journal:
 
     def open(self, overwrite: bool) -> set[int]:
         """Indices already done; a journal of another run is an error unless `overwrite`."""
-        run = self.folder / "run.json"
-        if self.folder.exists() and not overwrite:
-            try:
-                theirs = json.loads(run.read_text())
-            except (OSError, ValueError):
-                theirs = None
-            if theirs != self.identity:
-                raise SpecError(f"{self.folder}: an unfinished run with other settings ({settings_difference(theirs, self.identity)}); "
-                                "rerun its command, or pass --overwrite")  # fmt: skip
-        elif self.folder.exists():
-            shutil.rmtree(self.folder)
-        self.folder.mkdir(parents=True, exist_ok=True)
-        write_json_atomic(run, self.identity)
+        open_run_folder(self.folder, self.identity, overwrite)
         for leftover in self.folder.glob(".*"):
             leftover.unlink()  # temporary files of a killed write
         return {int(p.stem) for p in self.folder.glob("*.npz")}
@@ -124,6 +112,24 @@ def read_attrs(path: Path) -> dict:
 def reason_names() -> list[str]:
     """Reason code -> name, stored with every file so a reader needs no code to decode."""
     return [str(r) for r in Reason]
+
+
+def open_run_folder(folder: Path, identity: dict, overwrite: bool) -> None:
+    """Start or continue the journal folder of a resumable run (datasets, demonstrations):
+    its run.json must name the same settings, unless `overwrite` starts it afresh."""
+    run = folder / "run.json"
+    if folder.exists() and not overwrite:
+        try:
+            theirs = json.loads(run.read_text())
+        except (OSError, ValueError):
+            theirs = None
+        if theirs != identity:
+            raise SpecError(f"{folder}: an unfinished run with other settings ({settings_difference(theirs, identity)}); "
+                            "rerun its command, or pass --overwrite")  # fmt: skip
+    elif folder.exists():
+        shutil.rmtree(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    write_json_atomic(run, identity)
 
 
 def settings_difference(theirs, ours: dict) -> str:

@@ -15,8 +15,7 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from cograsp_ms.dataset.store import settings_difference
-from cograsp_ms.specs import SpecError
+from cograsp_ms.dataset.store import open_run_folder
 from cograsp_ms.writing import remove_stale, staging_prefix, write_json_atomic
 
 RESULT = "result.json"
@@ -31,19 +30,7 @@ class Journal:
 
     def open(self, overwrite: bool) -> None:
         """Start or continue; a journal of another run is an error unless `overwrite`."""
-        run = self.folder / "run.json"
-        if self.folder.exists() and overwrite:
-            shutil.rmtree(self.folder)
-        elif self.folder.exists():
-            try:
-                theirs = json.loads(run.read_text())
-            except (OSError, ValueError):
-                theirs = None
-            if theirs != self.identity:
-                raise SpecError(f"{self.folder}: an unfinished run with other settings ({settings_difference(theirs, self.identity)}); "
-                                "rerun its command, or pass --overwrite")  # fmt: skip
-        self.folder.mkdir(parents=True, exist_ok=True)
-        write_json_atomic(run, self.identity)
+        open_run_folder(self.folder, self.identity, overwrite)
 
     def episode_folder(self, scenario: int, k: int) -> Path:
         return self.folder / f"s{scenario:06d}-{k:03d}"
