@@ -128,6 +128,7 @@ class CEPolicy:
         import torch
 
         from cograsp_ms.ce.ranking import rank
+        from cograsp_ms.dataset.record import model_inputs
 
         V, G, handle = model_inputs(query.scenario, query.candidates)
         image = torch.from_numpy(np.ascontiguousarray(query.observation["map"])).permute(2, 0, 1)
@@ -140,17 +141,6 @@ def _model(path: str):
     from cograsp_ms.ce.checkpoint import load_model
 
     return load_model(path)[0]
-
-
-def model_inputs(scenario, candidates) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(V (n, 2), G (m, 6), handle (m,)) in the model frame, as a dataset record stores them."""
-    from cograsp_ms.dataset.record import to_map_frame
-
-    world = np.array([c.as_list() for c in candidates], dtype=float).reshape(-1, 6)
-    outline = np.array(scenario.object_shape().exterior.coords[:-1])
-    G = np.concatenate([to_map_frame(scenario, world[:, 0:2]), to_map_frame(scenario, world[:, 2:4]),
-                        np.cos(world[:, 4:5]), np.sin(world[:, 4:5])], axis=1)  # fmt: skip
-    return to_map_frame(scenario, outline).astype(np.float32), G.astype(np.float32), world[:, 5].astype(np.int64)
 
 
 def load_policy(spec: str, model: str | Path | None = None, flag: str = "--policy") -> PairPolicy:

@@ -31,6 +31,16 @@ def to_map_frame(scenario, xy: np.ndarray) -> np.ndarray:
     return (np.asarray(xy, dtype=float) - [cx, cy]) / (side / 2)
 
 
+def model_inputs(scenario, candidates) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(V (n, 2), G (m, 6), handle (m,)) in the model frame (docs/FORMATS.md): what a
+    dataset record stores and what a CE policy feeds the model at evaluation."""
+    world = np.array([c.as_list() for c in candidates], dtype=float).reshape(-1, 6)
+    outline = np.array(scenario.object_shape().exterior.coords[:-1])
+    G = np.concatenate([to_map_frame(scenario, world[:, 0:2]), to_map_frame(scenario, world[:, 2:4]),
+                        np.cos(world[:, 4:5]), np.sin(world[:, 4:5])], axis=1)  # fmt: skip
+    return to_map_frame(scenario, outline).astype(np.float32), G.astype(np.float32), world[:, 5].astype(np.int64)
+
+
 def label_record(entry: SplitScenario, config: PlannerConfig) -> dict:
     """Candidates, the object outline and every pair's label and reason code (no simulator)."""
     start = time.perf_counter()
@@ -38,15 +48,12 @@ def label_record(entry: SplitScenario, config: PlannerConfig) -> dict:
     candidates = grasp_candidates(scenario)
     candidate_seconds = time.perf_counter() - start
     labels = FeasibilityOracle(scenario, config, candidates=candidates).label_all()
-    world = np.array([c.as_list() for c in candidates], dtype=float).reshape(-1, 6)
-    outline = np.array(scenario.object_shape().exterior.coords[:-1])
-    G = np.concatenate([to_map_frame(scenario, world[:, 0:2]), to_map_frame(scenario, world[:, 2:4]),
-                        np.cos(world[:, 4:5]), np.sin(world[:, 4:5])], axis=1)  # fmt: skip
+    V, G, handle = model_inputs(scenario, candidates)
     return {
-        "V": to_map_frame(scenario, outline).astype(np.float32),
-        "G": G.astype(np.float32),
-        "handle": world[:, 5].astype(np.int16),
-        "candidates_world": world,
+        "V": V,
+        "G": G,
+        "handle": handle.astype(np.int16),
+        "candidates_world": np.array([c.as_list() for c in candidates], dtype=float).reshape(-1, 6),
         "S": labels.S.astype(bool),
         "reason": labels.codes,
         "candidate_seconds": candidate_seconds,
