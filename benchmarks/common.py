@@ -4,11 +4,13 @@ provenance their JSON carries so a number can be traced to the code that measure
 from __future__ import annotations
 
 import itertools
+from typing import NamedTuple
 
 import numpy as np
 
 from cograsp_ms import specs
 from cograsp_ms.oracle import FeasibilityOracle
+from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.planner import FAST, PlannerConfig, TransportPlanner
 from cograsp_ms.provenance import provenance as package_provenance
 from cograsp_ms.reasons import Reason
@@ -43,8 +45,22 @@ def needs_planning(planner: TransportPlanner) -> list[tuple[int, int]]:
     return [(i, j) for i in range(m) for j in range(i + 1, m) if planner.screen(i, j) in (None, Reason.SINGLE_ROBOT_BLOCKED)]
 
 
+class Sample(NamedTuple):
+    """A planner-feasible pair and what its sampling weight was made of."""
+
+    scenario: Scenario
+    oracle: FeasibilityOracle
+    i: int
+    j: int
+    plan: Plan
+    clearance_m: float
+    """The plan's smallest gap to anything (Plan.verify)."""
+    fallback: bool
+    """Is either candidate planned on the fallback lattice?"""
+
+
 def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tries: int = 40, per_scenario: int = 3):
-    """Endless (scenario, oracle, i, j, plan) of planner-feasible pairs, the entries taken in
+    """Endless Samples of planner-feasible pairs, the entries taken in
     turn at a random table and yaw each: up to `tries` random pairs that need planning are
     planned, and up to `per_scenario` of the feasible ones (with `swinging`, only those the
     refinement plans with a swing) are drawn, weighted towards tight plans (clearance under
@@ -61,15 +77,13 @@ def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tr
             key = (scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), i, j)
             if plan is not None and (reason == Reason.OK_SWING or not swinging) and key not in seen:
                 seen.add(key)
-                found.append((i, j, plan))
+                fallback = oracle.planner.on_fine_lattice(i) or oracle.planner.on_fine_lattice(j)
+                found.append(Sample(scenario, oracle, i, j, plan, plan.verify(scenario).min_clearance_m, fallback))
         if not found:
             continue
-        weights = np.array([1.0 + 3 * (plan.verify(scenario).min_clearance_m < TIGHT_CLEARANCE) + 2 * plan.swings
-                            + 2 * (oracle.planner.on_fine_lattice(i) or oracle.planner.on_fine_lattice(j)) for i, j, plan in found])  # fmt: skip
-        picks = rng.choice(len(found), size=min(per_scenario, len(found)), replace=False, p=weights / weights.sum())
-        for k in picks:
-            i, j, plan = found[k]
-            yield scenario, oracle, i, j, plan
+        weights = np.array([1.0 + 3 * (f.clearance_m < TIGHT_CLEARANCE) + 2 * f.plan.swings + 2 * f.fallback for f in found])
+        for k in rng.choice(len(found), size=min(per_scenario, len(found)), replace=False, p=weights / weights.sum()):
+            yield found[k]
 
 
 def provenance(config: PlannerConfig = FAST, **options) -> dict:

@@ -25,12 +25,11 @@ from cograsp_ms.planning.planner import FAST
 
 def run_half(entries, n: int, rng: np.random.Generator, swinging: bool) -> list[dict]:
     runs = []
-    for scenario, oracle, i, j, plan in itertools.islice(feasible_pairs(entries, rng, swinging), n):
-        result, _ = execute_pair(scenario, i, j, oracle=oracle)
-        fallback = oracle.planner.on_fine_lattice(i) or oracle.planner.on_fine_lattice(j)
-        runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
-                         pair=[i, j], swings=plan.swings, fallback=fallback,
-                         plan_clearance_m=round(plan.verify(scenario).min_clearance_m, 4), **result.to_json()))  # fmt: skip
+    for s in itertools.islice(feasible_pairs(entries, rng, swinging), n):
+        result, _ = execute_pair(s.scenario, s.i, s.j, oracle=s.oracle)
+        runs.append(dict(scene=s.scenario.scene.name, object=s.scenario.obj.name, table=s.scenario.table, yaw=round(s.scenario.yaw, 4),
+                         pair=[s.i, s.j], swings=s.plan.swings, fallback=s.fallback, plan_clearance_m=round(s.clearance_m, 4),
+                         **result.to_json()))  # fmt: skip
         print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
     return runs
 

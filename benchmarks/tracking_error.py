@@ -34,7 +34,7 @@ def distribution(tracking: Tracking) -> dict:
 
 
 def sampled(args):
-    """(scenario, oracle, i, j, plan): --pairs of any kind, then --swinging swinging ones."""
+    """common.Samples: --pairs of any kind, then --swinging swinging ones."""
     seen = set()
     streams = [(args.pairs, False), (args.swinging, True)]
     for n, swinging in streams:
@@ -45,7 +45,7 @@ def sampled(args):
 
 
 def key(sample) -> tuple:
-    scenario, _, i, j, _ = sample
+    scenario, i, j = sample.scenario, sample.i, sample.j
     return scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), i, j
 
 
@@ -77,7 +77,7 @@ def main():
     args = parser.parse_args()
     start = time.perf_counter()
     settings = {feedback: ([], {"rigid": [], "swinging": []}) for feedback in LOOPS[args.loop]}
-    for scenario, oracle, i, j, plan in sampled(args):
+    for scenario, oracle, i, j, plan, *_ in sampled(args):
         for feedback, (runs, tracks) in settings.items():
             result, _ = execute_pair(scenario, i, j, oracle=oracle, object_feedback=feedback)
             tracks["swinging" if plan.swings else "rigid"].append(result.tracking)
