@@ -193,6 +193,23 @@ def test_pairs_that_swing_through_a_corridor_are_planned_on_the_finer_lattice(tm
     assert coarse_only.plan(*plan.pair)[0] is None
 
 
+def test_candidates_that_fail_alone_in_a_narrow_door_are_tried_on_the_finer_lattice(tmp_path):
+    """The L-panel through a 0.73 m door in a 0.3 m wall: the object alone has less than one
+    lattice step to spare, so a candidate that cannot carry it alone on this lattice is
+    tried on the lattice twice as fine, where this pair swings through (the reference
+    planner finds it too); without the fallback it is pruned as single_robot_blocked."""
+    scenario = Scenario.load("tight_door", "l_panel", 1, 18)
+    oracle = FeasibilityOracle(scenario)
+    assert oracle.planner._narrow and not FeasibilityOracle(Scenario.load("train_a", "long_bar", 0, 0)).planner._narrow
+    plan, reason = oracle.plan(10, 39)
+    assert reason == "ok_swing" and oracle.planner.on_fine_lattice(39) and plan.verify(scenario).ok
+    out = tmp_path / "door.json"
+    timed(plan).write(out)
+    assert check_trajectory_file(out, ASSET_DIR / "scenes" / "tight_door.json", ASSET_DIR / "objects" / "l_panel.json") == []
+    coarse_only = FeasibilityOracle(scenario, PlannerConfig(fallback_refine=1), candidates=oracle.candidates)
+    assert coarse_only.plan(10, 39) == (None, "single_robot_blocked")
+
+
 @pytest.mark.parametrize("scene,obj,table,yaw", [("lab", "lab_bar", 0, 0), ("train_a", "long_bar", 2, 5), ("train_b", "rect_panel", 1, 17)])
 def test_trajectory_files_pass_an_independent_check(tmp_path, scene, obj, table, yaw):
     scenario = Scenario.load(scene, obj, table, yaw)

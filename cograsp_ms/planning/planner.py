@@ -16,7 +16,10 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    starts closer to a wall or table than one lattice step, is tried again on a lattice
    twice as fine near the start (`fine_start`: built only when a scenario needs it, its
    own masks only within FALLBACK_WINDOW of the start, this lattice's elsewhere: bases
-   wedged between a table and a wall); if it passes there its pairs are planned on it.
+   wedged between a table and a wall); if it passes there its pairs are planned on it. In
+   a passage too narrow for the object to keep one lattice step of room on every side, a
+   candidate that fails alone is tried again on the lattice twice as fine everywhere
+   (`fine`): there a centimetre of the lattice's coarseness can decide.
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
    first on a 2x coarser lattice whose cells are free if any of their eight fine cells
    is (optimistic, so "no coarse path" proves "no fine path" and ends most infeasible
@@ -60,6 +63,7 @@ from functools import cached_property
 
 import numpy as np
 import shapely
+from scipy import ndimage
 
 from cograsp_ms import robot_model
 from cograsp_ms.candidates import Candidate
@@ -166,7 +170,8 @@ class TransportPlanner:
         self._heuristics: dict = {}
         self._leaves: dict = {}
         self._single: dict[int, bool] = {}
-        self._fine_only: set[int] = set()
+        self._handed: dict[int, str] = {}
+        """Candidates handed (with all their pairs) to a fallback planner: its attribute name."""
         self._swings_alone: set[int] = set()
         self._workspace = Workspace()
 
@@ -357,13 +362,14 @@ class TransportPlanner:
         return False
 
     def _feasible_on_fine_lattice(self, i: int) -> bool:
-        """A candidate that fails alone is handed to the fallback lattice (with all its
-        pairs) where that can help: its base starts wedged (`_wedged`) and it gets through
-        there."""
-        if not (self._wedged(i) and self.fine_start.single_feasible(i)):
-            return False
-        self._fine_only.add(i)
-        return True
+        """A candidate that fails alone is handed to a fallback lattice (with all its pairs)
+        where that can help and it gets through there: `fine_start` if its base starts
+        wedged (`_wedged`), `fine` if the object's passage is narrow (`_narrow`)."""
+        if self._wedged(i) and self.fine_start.single_feasible(i):
+            self._handed[i] = "fine_start"
+        elif self._narrow and self.fine.single_feasible(i):
+            self._handed[i] = "fine"
+        return i in self._handed
 
     def _wedged(self, i: int) -> bool:
         """Does candidate i's base start closer to a wall or table than one lattice step, a
@@ -372,6 +378,17 @@ class TransportPlanner:
             return False
         footprint = robot_model.footprint_polygon(self.candidates[i].base_pose)
         return footprint.distance(self._base_obstacles) < self.lattice.step
+
+    @cached_property
+    def _narrow(self) -> bool:
+        """Does the object alone get to the goal only through cells with less than one
+        lattice step of room to spare (its mask eroded by a cell in x and y leaves no way)?
+        Then a candidate's failure alone may come from this lattice's coarseness."""
+        if self.config.fallback_refine <= 1:
+            return False
+        roomy = ndimage.binary_erosion(self.space.object_free, np.ones((1, 3, 3), dtype=bool)).astype(np.uint8)
+        to_go = self._cost_to_go(roomy, coarse=False)
+        return not any(roomy[cell] and np.isfinite(to_go[cell]) for cell in self._start_corners)
 
     @cached_property
     def _object_reaches_goal(self) -> bool:
@@ -388,8 +405,8 @@ class TransportPlanner:
         return self.config.fallback_refine > 1 and self.single_feasible(i) and i in self._swings_alone
 
     def on_fine_lattice(self, i: int) -> bool:
-        """Was candidate i (and so every pair with it) handed to the fallback lattice?"""
-        return i in self._fine_only
+        """Was candidate i (and so every pair with it) handed to a fallback lattice?"""
+        return i in self._handed
 
     def screen(self, i: int, j: int) -> Reason | None:
         """Reason the pair is infeasible without a search, or None."""
@@ -411,8 +428,9 @@ class TransportPlanner:
         reason = self.screen(i, j)
         if reason is not None:
             return None, reason
-        if self._fine_only & {i, j}:
-            return self.fine_start.plan(i, j)
+        handed = {self._handed[k] for k in (i, j) if k in self._handed}
+        if handed:
+            return getattr(self, "fine" if "fine" in handed else "fine_start").plan(i, j)
         plan, reason = self._attempts(i, j)
         for fallback, needed in ((self.fine_start, self._wedged), (self.fine, self.swings_alone)):
             if plan is None and (needed(i) or needed(j)):
