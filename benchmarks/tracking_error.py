@@ -1,6 +1,7 @@
 """Tracking error in full physics: how far the object and the bases run from their plan.
 
-Executes planner-feasible pairs of the shipped training scenes, sampled as
+Executes planner-feasible pairs of the shipped training scenes (or, with --tight, of the
+tight scenes of common.py), sampled as
 execute_agreement.py samples them (--pairs of any kind, then --swinging more that the
 refinement plans with a swing; a pair is run once), and pools the executor's per-step
 errors against the TOPP-RA-timed plan. Prints one JSON object: for rigid carries,
@@ -9,7 +10,7 @@ max, p50, p95 and p99 of the object's and the bases' planar position and yaw err
 run's outcome and maxima; provenance. `--loop both` runs every pair with and without
 the executor's closed loop on the object (before and after closing it), keyed
 closed_loop / open_loop.
-Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0] [--loop closed|open|both]
+Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0] [--loop closed|open|both] [--tight]
 """
 
 import argparse
@@ -20,7 +21,7 @@ import time
 
 import numpy as np
 
-from common import TRAINING_SCENARIOS, feasible_pairs, provenance
+from common import TIGHT, TRAINING_SCENARIOS, feasible_pairs, provenance
 from cograsp_ms.execution import execute_pair
 from cograsp_ms.policies.transport_executor import PHASES, Tracking
 
@@ -37,8 +38,9 @@ def sampled(args):
     """common.Samples: --pairs of any kind, then --swinging swinging ones."""
     seen = set()
     streams = [(args.pairs, False), (args.swinging, True)]
+    entries = TIGHT if args.tight else TRAINING_SCENARIOS
     for n, swinging in streams:
-        fresh = (s for s in feasible_pairs(TRAINING_SCENARIOS, np.random.default_rng(args.seed), swinging) if key(s) not in seen)
+        fresh = (s for s in feasible_pairs(entries, np.random.default_rng(args.seed), swinging) if key(s) not in seen)
         for sample in itertools.islice(fresh, n):
             seen.add(key(sample))
             yield sample
@@ -74,6 +76,7 @@ def main():
     parser.add_argument("--swinging", type=int, default=10, help="further pairs planned with a swing")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--loop", choices=sorted(LOOPS), default="closed", help="object feedback in the executor")
+    parser.add_argument("--tight", action="store_true", help="sample the tight scenes instead of the training ones")
     args = parser.parse_args()
     start = time.perf_counter()
     settings = {feedback: ([], {"rigid": [], "swinging": []}) for feedback in LOOPS[args.loop]}
@@ -88,7 +91,7 @@ def main():
     print(json.dumps({
         **{("closed_loop" if feedback else "open_loop"): report(*setting) for feedback, setting in settings.items()},
         "wall_seconds": round(time.perf_counter() - start, 1),
-        "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed, loop=args.loop),
+        "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed, loop=args.loop, tight=args.tight),
     }))  # fmt: skip
 
 
