@@ -130,7 +130,7 @@ def _label(args) -> dict:
             print(f"{feasible} of {pairs} ordered pairs feasible ({m} candidates; {swinging} need a base to swing "
                   f"about its handle), {labels.seconds:.1f} s")  # fmt: skip
     return {"m": m, "pairs": pairs, "feasible": feasible, "swinging": swinging, "seconds": labels.seconds,
-            "ms_per_pair": 1000 * labels.seconds / max(pairs, 1)}  # fmt: skip
+            "ms_per_pair": 1000 * labels.seconds / pairs if pairs else None}  # fmt: skip
 
 
 def _plan(args) -> dict:
@@ -175,10 +175,17 @@ def _execute(args) -> dict:
     oracle = FeasibilityOracle(scenario, candidates=candidates)
     result, video = execute_pair(scenario, i, j, video_dir=args.video, oracle=oracle)
     if not args.json:
-        print(f"pair ({i}, {j}): {result.reason}; slip {result.max_slip_m * 1000:.1f} mm, reach "
-              f"{result.reach_min_m:.3f}-{result.reach_max_m:.3f} m, goal error {result.final_pos_err_m:.3f} m"
-              + (f"; video {video}" if video else ""))  # fmt: skip
+        print(_execution_line(i, j, result, video))
     return {**result.to_json(), "video": video}
+
+
+def _execution_line(i: int, j: int, result, video) -> str:
+    """What a run measured, or, where nothing ran, why the planner found no plan."""
+    if result.plan_reason is not None:
+        return f"pair ({i}, {j}): {result.reason} ({result.plan_reason})"
+    return (f"pair ({i}, {j}): {result.reason}; slip {result.max_slip_m * 1000:.1f} mm, reach "
+            f"{result.reach_min_m:.3f}-{result.reach_max_m:.3f} m, goal error {result.final_pos_err_m:.3f} m"
+            + (f"; video {video}" if video else ""))  # fmt: skip
 
 
 def _demo(args) -> dict:

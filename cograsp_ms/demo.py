@@ -38,7 +38,8 @@ def run_demo(out: str | Path, video_size: tuple[int, int] = VIDEO_SIZE) -> dict:
         map_image = renderer.render(entry)[0]
     finally:
         renderer.close()
-    query = PairQuery(scenario, candidates, [0, 0], lambda: map_image, FeasibilityOracle(scenario, candidates=candidates))
+    oracle = FeasibilityOracle(scenario, candidates=candidates)
+    query = PairQuery(scenario, candidates, [0, 0], lambda: map_image, oracle)
     policy = CEPolicy()
     ranked = policy.order(query)[:TOP]
     video = VideoSettings(str(out), video_size, map_image)
@@ -50,6 +51,7 @@ def run_demo(out: str | Path, video_size: tuple[int, int] = VIDEO_SIZE) -> dict:
         "scenario": entry.key(), "model": str(BUNDLED_MODEL.name), "candidates": len(candidates), "top_pairs": [list(p) for p in ranked],
         "pair": last["pair"], "success": episode["success"], "reason": last["reason"], "attempts": episode["attempts"],
         "planner_calls": episode["planner_calls"], "video": last.get("video"), "summary_png": png, "seconds": time.perf_counter() - start,
+        "provenance": oracle.planner.provenance,
     }  # fmt: skip
     write_json_atomic(Path(out) / "summary.json", summary)
     return summary

@@ -30,7 +30,7 @@ def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | Non
     oracle = oracle or FeasibilityOracle(scenario)
     plan, reason = oracle.plan(i, j)
     if plan is None:
-        return ExecutionResult.infeasible(), None
+        return ExecutionResult.infeasible(reason), None
     video = None if video_dir is None else VideoSettings(str(video_dir))
     return execute_plan(scenario, (oracle.candidates[i], oracle.candidates[j]), plan, video, object_feedback)
 

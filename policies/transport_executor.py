@@ -122,6 +122,8 @@ class ExecutionResult:
     task_fail: bool
     step_failure: Reason | None
     """First per-step check that failed: grasp_slip, dropped, reach_violation, joint_limit, collision."""
+    plan_reason: Reason | None = None
+    """Why the planner found no plan (e.g. same_handle), when `reason` is plan_infeasible."""
     max_slip_m: float = NAN
     reach_min_m: float = NAN
     reach_max_m: float = NAN
@@ -142,13 +144,15 @@ class ExecutionResult:
     """Per-step errors (the executor's `tracking`); not part of the JSON."""
 
     @classmethod
-    def infeasible(cls) -> ExecutionResult:
-        return cls(success=False, reason=Reason.PLAN_INFEASIBLE, task_success=False, task_fail=False, step_failure=None)
+    def infeasible(cls, plan_reason: Reason) -> ExecutionResult:
+        return cls(success=False, reason=Reason.PLAN_INFEASIBLE, task_success=False, task_fail=False, step_failure=None,
+                   plan_reason=plan_reason)  # fmt: skip
 
     def to_json(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "tracking"}
         out["reason"] = self.reason.value
         out["step_failure"] = None if self.step_failure is None else self.step_failure.value
+        out["plan_reason"] = None if self.plan_reason is None else self.plan_reason.value
         return out
 
 

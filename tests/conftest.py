@@ -26,11 +26,19 @@ def hold_qpos(env, qpos, steps=20):
 
 
 @pytest.fixture(scope="module")
-def joint_pos_env():
-    env = make_empty(control_mode="pd_joint_pos")
-    env.reset(seed=0)
-    yield env
-    env.close()
+def _joint_pos_env_and_state():
+    with closing(make_empty(control_mode="pd_joint_pos")) as env:
+        env.reset(seed=0)
+        yield env, env.unwrapped.get_state_dict()
+
+
+@pytest.fixture
+def joint_pos_env(_joint_pos_env_and_state):
+    """A pd_joint_pos env made once per module (about 2 s with its close) and reset to its
+    first state for each test, so no test sees the robot another one moved."""
+    env, state = _joint_pos_env_and_state
+    env.reset(seed=0, options=dict(reset_to_env_states=dict(env_states=state)))
+    return env
 
 
 def assert_held_only_by_friction(env, actor):

@@ -3,7 +3,7 @@
 import pytest
 
 from cograsp_ms.lift_demo import run_handle_lift
-from conftest import assert_held_only_by_friction
+from conftest import assert_held_only_by_friction, closing
 
 
 @pytest.fixture(scope="module")
@@ -25,7 +25,6 @@ def test_holds_five_seconds_without_slip(lift):
 def test_only_friction_holds_the_box():
     import gymnasium as gym
 
-    env = gym.make("HandleLift-v1", sim_backend="cpu")
-    env.reset(seed=0)
-    assert_held_only_by_friction(env, env.unwrapped.box)
-    env.close()
+    with closing(gym.make("HandleLift-v1", sim_backend="cpu")) as env:
+        env.reset(seed=0)
+        assert_held_only_by_friction(env, env.unwrapped.box)

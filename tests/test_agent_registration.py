@@ -8,55 +8,51 @@ import numpy as np
 import pytest
 import torch
 
-from conftest import make_empty
+from conftest import closing, make_empty
 
 
 def test_empty_env_loads_steps_and_renders(tmp_path):
-    env = make_empty(render_mode="rgb_array")
-    env.reset(seed=0)
-    for _ in range(5):
-        env.step(env.action_space.sample())
-    frame = env.render()[0].cpu().numpy()
-    agent = env.unwrapped.agent
-    assert "carry" in agent.keyframes and "rest" in agent.keyframes
-    assert agent.base_link.name == "base_link" and agent.tcp.name == "tcp"
-    env.close()
+    with closing(make_empty(render_mode="rgb_array")) as env:
+        env.reset(seed=0)
+        for _ in range(5):
+            env.step(env.action_space.sample())
+        frame = env.render()[0].cpu().numpy()
+        agent = env.unwrapped.agent
+        assert "carry" in agent.keyframes and "rest" in agent.keyframes
+        assert agent.base_link.name == "base_link" and agent.tcp.name == "tcp"
     assert frame.ndim == 3 and frame.std() > 1
 
 
 @pytest.mark.parametrize("mode", ["pd_joint_delta_pos", "pd_joint_pos", "pd_ee_delta_pose", "pd_joint_pos_base_pose"])
 def test_every_control_mode_steps(mode):
-    env = make_empty(control_mode=mode)
-    env.reset(seed=0)
-    for _ in range(3):
-        env.step(torch.zeros(env.action_space.shape))
-    env.close()
+    with closing(make_empty(control_mode=mode)) as env:
+        env.reset(seed=0)
+        for _ in range(3):
+            env.step(torch.zeros(env.action_space.shape))
 
 
 def test_ee_delta_pose_moves_tcp_up():
-    env = make_empty(control_mode="pd_ee_delta_pose")
-    env.reset(seed=0)
-    agent = env.unwrapped.agent
-    agent.robot.set_qpos(torch.tensor(agent.keyframes["carry"].qpos, dtype=torch.float32)[None])
-    env.unwrapped.agent.controller.reset()
-    start = agent.tcp_pose.p[0].numpy().copy()
-    action = torch.zeros(env.action_space.shape)
-    action[..., 5] = 0.5  # arm group follows the 3 base dims: +z of the EE delta
-    for _ in range(10):
-        env.step(action)
-    end = agent.tcp_pose.p[0].numpy()
-    env.close()
+    with closing(make_empty(control_mode="pd_ee_delta_pose")) as env:
+        env.reset(seed=0)
+        agent = env.unwrapped.agent
+        agent.robot.set_qpos(torch.tensor(agent.keyframes["carry"].qpos, dtype=torch.float32)[None])
+        env.unwrapped.agent.controller.reset()
+        start = agent.tcp_pose.p[0].numpy().copy()
+        action = torch.zeros(env.action_space.shape)
+        action[..., 5] = 0.5  # arm group follows the 3 base dims: +z of the EE delta
+        for _ in range(10):
+            env.step(action)
+        end = agent.tcp_pose.p[0].numpy()
     assert end[2] - start[2] > 0.02
 
 
 def test_offscreen_render_contains_robot(tmp_path):
     """A camera's segmentation shows the robot's links where the RGB image is not background."""
-    env = make_empty(obs_mode="rgb+segmentation", render_mode="rgb_array")
-    obs, _ = env.reset(seed=0)
-    rgb = obs["sensor_data"]["base_camera"]["rgb"][0].numpy()
-    seg = obs["sensor_data"]["base_camera"]["segmentation"][0, ..., 0].numpy()
-    robot_ids = [link.per_scene_id[0].item() for link in env.unwrapped.agent.robot.links]
-    env.close()
+    with closing(make_empty(obs_mode="rgb+segmentation", render_mode="rgb_array")) as env:
+        obs, _ = env.reset(seed=0)
+        rgb = obs["sensor_data"]["base_camera"]["rgb"][0].numpy()
+        seg = obs["sensor_data"]["base_camera"]["segmentation"][0, ..., 0].numpy()
+        robot_ids = [link.per_scene_id[0].item() for link in env.unwrapped.agent.robot.links]
     out = tmp_path / "robot.png"
     assert cv2.imwrite(str(out), rgb[..., ::-1])
     robot_mask = np.isin(seg, robot_ids)
@@ -83,15 +79,14 @@ def test_maniskill_demo_script_runs_our_task():
 def test_base_turns_past_two_pi_without_wrapping():
     """A carry may turn a base by more than 2 pi from zero: its yaw joint must follow a pose
     target past 2 pi (PhysX wraps a continuous joint there, and the base spun a full turn)."""
-    env = make_empty(control_mode="pd_joint_pos_base_pose")
-    env.reset(seed=0)
-    agent = env.unwrapped.agent
-    arm = agent.robot.get_qpos()[0, 3:9].numpy()
-    readings = []
-    for k in range(450):
-        target = 2.0 + 0.01 * k  # rad, passing 2 pi at step 229
-        env.step(torch.tensor(np.concatenate([[0.0, 0.0, target], [0.0, 0.0, 0.5], arm, [0.0]]), dtype=torch.float32)[None])
-        readings.append((target, float(agent.robot.get_qpos()[0, 2])))
-    env.close()
+    with closing(make_empty(control_mode="pd_joint_pos_base_pose")) as env:
+        env.reset(seed=0)
+        agent = env.unwrapped.agent
+        arm = agent.robot.get_qpos()[0, 3:9].numpy()
+        readings = []
+        for k in range(450):
+            target = 2.0 + 0.01 * k  # rad, passing 2 pi at step 229
+            env.step(torch.tensor(np.concatenate([[0.0, 0.0, target], [0.0, 0.0, 0.5], arm, [0.0]]), dtype=torch.float32)[None])
+            readings.append((target, float(agent.robot.get_qpos()[0, 2])))
     after_start = np.array(readings[100:])
     assert np.abs(after_start[:, 1] - after_start[:, 0]).max() < 0.1

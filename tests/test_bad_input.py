@@ -205,11 +205,25 @@ def test_numbers_too_large(bad, tmp_path, edit, culprit):
     bad("candidates", "--scene", path, "--object", "lab_bar", culprit=(str(path), *culprit))
 
 
-def test_ctrl_c_prints_one_line_and_exits_130(tmp_path):
+def wait_until_loaded(run: subprocess.Popen, library: str) -> None:
+    """Until `run` has mapped the shared library `library` (it is importing it)."""
+    while run.poll() is None and library not in Path(f"/proc/{run.pid}/maps").read_text():
+        time.sleep(0.005)
+
+
+@pytest.mark.parametrize("moment", ["_multiarray_umath", "_ckdtree", 1.0, 3.0])
+def test_ctrl_c_prints_one_line_and_exits_130(tmp_path, moment):
+    """From the start-up on: while the console script imports numpy's compiled core (where a
+    KeyboardInterrupt becomes an ImportError), while trimesh imports scipy.spatial (inside an
+    `except BaseException`, which swallowed it: the run went on), at 1 s and 3 s (loading,
+    planning or labelling, which takes a minute)."""
     labels = tmp_path / "labels.json"
     run = subprocess.Popen([CLI, "label", "--scene", "eval", "--object", "asym_panel", "--labels-out", str(labels)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
-    time.sleep(3.0)  # well into labelling (which takes a minute)
+    if isinstance(moment, str):
+        wait_until_loaded(run, moment)
+    else:
+        time.sleep(moment)
     run.send_signal(signal.SIGINT)
     _, err = run.communicate(timeout=300)  # the signal is handled when the running compiled kernel returns (seconds; more on a loaded machine)
     assert run.returncode == 130 and err.strip() == "cograsp label: interrupted", err
@@ -299,7 +313,7 @@ def test_no_candidate_is_a_result(result, bad, low_table, tmp_path):
     labels = tmp_path / "labels.json"
     code, out, _ = result("label", "--scene", low_table, "--object", "lab_bar", "--json", "--labels-out", labels)
     summary = json.loads(out.splitlines()[-1])
-    assert code == 0 and (summary["m"], summary["pairs"], summary["feasible"]) == (0, 0, 0)
+    assert code == 0 and (summary["m"], summary["pairs"], summary["feasible"], summary["ms_per_pair"]) == (0, 0, 0, None)
     assert json.loads(labels.read_text())["S"] == []
     for command in ("plan", "execute"):
         bad(command, "--scene", low_table, "--object", "lab_bar", "--pair", 0, 1, culprit=("--pair", "0..-1", "no grasp candidates"))
@@ -343,10 +357,13 @@ def test_outputs_follow_the_umask(result, low_table, tmp_path, umask_027):
 
 def test_json_output_has_null_not_nan(capsys, no_physics):
     """A pair on one handle is screened out and executes nothing: its measurements are NaN
-    inside, null outside."""
+    inside, null outside, and the output names the planner's reason."""
     code, out, _ = run_cli(capsys, "execute", *LAB, "--pair", 0, 0, "--json")
     summary = json.loads(out.splitlines()[-1], parse_constant=lambda name: pytest.fail(f"{name} in JSON output"))
     assert code == 1 and summary["reason"] == "plan_infeasible" and summary["max_slip_m"] is None
+    assert summary["plan_reason"] == "same_handle"
+    code, out, _ = run_cli(capsys, "execute", *LAB, "--pair", 0, 0)
+    assert code == 1 and out.strip() == "pair (0, 0): plan_infeasible (same_handle)"
 
 
 def test_temp_files_are_named_after_their_target_and_leftovers_removed(result, tmp_path):

@@ -30,5 +30,6 @@ def test_demo_writes_video_and_summary(tmp_path):
     video = Path(result["video"])
     assert video.is_file() and video.stat().st_size > 10_000
     assert json.loads((out_dir / "summary.json").read_text()) == result
+    assert {"version", "git_commit", "scenario", "planner_config"} <= result["provenance"].keys()
     # nothing half-written is left behind
     assert sorted(p.name for p in out_dir.iterdir()) == sorted([video.name, "summary.json", "summary.png"])

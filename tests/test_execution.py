@@ -14,7 +14,7 @@ from cograsp_ms.planning.formation import relative_pose
 from cograsp_ms.policies.transport_executor import ExecutionResult, ObjectFeedback, Tracking, TransportExecutor
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
-from conftest import assert_held_only_by_friction
+from conftest import assert_held_only_by_friction, closing
 
 
 def first_feasible(oracle, seed=0):
@@ -98,12 +98,11 @@ def test_trajectory_forced_through_a_wall_fails_with_collision():
     obj = start + np.stack([shift, 0 * t, 0 * t], axis=1)
     robots = np.stack([np.array(cands[k].base_pose) + np.stack([shift, 0 * t, 0 * t], axis=1) for k in (i, j)], axis=1)
     trajectory = TimedTrajectory(t, obj, robots, np.array([[cands[i].x_g, cands[i].y_g], [cands[j].x_g, cands[j].y_g]]))
-    env = make_env(scenario, [cands[i].base_pose, cands[j].base_pose], render=False)
-    env.reset(seed=0)
-    assert_held_only_by_friction(env, env.unwrapped.object)
-    executor = TransportExecutor(env, trajectory, (cands[i].handle, cands[j].handle))
-    result = executor.run()
-    env.close()
+    with closing(make_env(scenario, [cands[i].base_pose, cands[j].base_pose], render=False)) as env:
+        env.reset(seed=0)
+        assert_held_only_by_friction(env, env.unwrapped.object)
+        executor = TransportExecutor(env, trajectory, (cands[i].handle, cands[j].handle))
+        result = executor.run()
     assert not result.success and not result.task_success
     assert result.reason == result.step_failure == Reason.COLLISION
     assert result.to_json()["step_failure"] == "collision"
@@ -112,10 +111,10 @@ def test_trajectory_forced_through_a_wall_fails_with_collision():
 
 
 def test_infeasible_result_has_nothing_measured():
-    result = ExecutionResult.infeasible()
+    result = ExecutionResult.infeasible(Reason.BASES_OVERLAP)
     assert not result.success and result.reason == Reason.PLAN_INFEASIBLE and result.step_failure is None
     report = result.to_json()
-    assert report["reason"] == "plan_infeasible" and "tracking" not in report
+    assert report["reason"] == "plan_infeasible" and report["plan_reason"] == "bases_overlap" and "tracking" not in report
     assert math.isnan(report["max_slip_m"]) and math.isnan(report["object_pos_err_max_m"])
     assert report["tracking_by_phase"] == {}
 

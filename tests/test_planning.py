@@ -1,8 +1,10 @@
 """Candidates, planner and oracle: soundness, completeness, symmetry, the CLI."""
 
+import hashlib
 import json
 import subprocess
-import sys
+from dataclasses import asdict
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -10,16 +12,17 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from cograsp_ms import cli
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
-from cograsp_ms.planning.planner import PlannerConfig
+from cograsp_ms.planning.planner import FAST, PlannerConfig
 from cograsp_ms.planning.timing import CarryLimits, FormationGeometricPath
 from cograsp_ms.planning.trajectory import timed
 from cograsp_ms.scenario import Scenario
 from trajectory_check import check_trajectory_file
 
-CLI = str(Path(sys.executable).with_name("cograsp"))
+ROOT = Path(__file__).resolve().parent.parent
 
 
 def box(x0, y0, x1, y1):
@@ -90,7 +93,19 @@ def test_open_scene_separated_pair_feasible_and_overlapping_pair_not(tmp_path):
     assert oracle.plan(*overlapping[0]) == (None, "bases_overlap")
 
 
-def test_object_wider_than_the_passage_has_no_feasible_pair(tmp_path):
+def assert_provenance(path: Path, scene: Path, obj: Path) -> None:
+    """The file names the code (package version, git commit), the spec files (by content)
+    and the planner configuration that made it."""
+    provenance = json.loads(path.read_text())["provenance"]
+    assert (provenance["package"], provenance["version"]) == ("cograsp-ms", metadata.version("cograsp-ms"))
+    is_ancestor = ["git", "merge-base", "--is-ancestor", str(provenance["git_commit"]), "HEAD"]  # HEAD may move on during a run
+    assert subprocess.run(is_ancestor, cwd=ROOT, capture_output=True).returncode == 0, provenance["git_commit"]
+    assert provenance["scenario"]["scene_sha256"] == hashlib.sha256(scene.read_bytes()).hexdigest()
+    assert provenance["scenario"]["object_sha256"] == hashlib.sha256(obj.read_bytes()).hexdigest()
+    assert provenance["planner_config"] == json.loads(json.dumps(asdict(FAST)))
+
+
+def test_object_wider_than_the_passage_has_no_feasible_pair(tmp_path, capsys):
     # a wall across the map with a 0.65 m passage; a 0.9 m square never fits through
     walls = [box(4.9, 0, 5.1, 2.675), box(4.9, 3.325, 5.1, 6)]
     square = {"polygon": box(-0.45, -0.45, 0.45, 0.45), "thickness": 0.02, "mass": 0.8,
@@ -98,11 +113,20 @@ def test_object_wider_than_the_passage_has_no_feasible_pair(tmp_path):
     obj_path = tmp_path / "square.json"
     obj_path.write_text(json.dumps(square))
     scene_path = write_scene(tmp_path, walls)
-    run = subprocess.run([CLI, "label", "--scene", str(scene_path), "--object", str(obj_path)], capture_output=True, text=True, timeout=600)
-    assert run.returncode == 0, run.stderr
-    assert "no feasible pair" in run.stdout
-    run = subprocess.run([CLI, "label", "--scene", str(scene_path), "--object", str(obj_path), "--json"], capture_output=True, text=True, timeout=600)
-    assert json.loads(run.stdout.splitlines()[-1])["feasible"] == 0
+    label = ["label", "--scene", str(scene_path), "--object", str(obj_path)]
+    assert cli.main(label) == 0
+    assert "no feasible pair" in capsys.readouterr().out
+    labels = tmp_path / "labels.json"
+    assert cli.main([*label, "--json", "--labels-out", str(labels)]) == 0
+    assert json.loads(capsys.readouterr().out.splitlines()[-1])["feasible"] == 0
+    assert_provenance(labels, scene_path, obj_path)
+
+
+def test_plan_writes_a_trajectory_file_with_provenance(tmp_path):
+    trajectory = tmp_path / "trajectory.json"
+    assert cli.main(["plan", "--scene", "lab", "--object", "lab_bar", "--pair", "0", "7", "--trajectory-out", str(trajectory)]) == 0
+    assert_provenance(trajectory, ASSET_DIR / "scenes" / "lab.json", ASSET_DIR / "objects" / "lab_bar.json")
+    assert json.loads(trajectory.read_text())["provenance"]["pair"] == [0, 7]
 
 
 def test_labels_symmetric_deterministic_and_zero_on_same_handle():
