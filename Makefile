@@ -11,7 +11,7 @@ demo: setup
 	source scripts/env.sh && $(VENV)/cograsp demo
 
 test: setup
-	source scripts/env.sh && $(VENV)/python -m pytest -q -n auto --dist worksteal
+	source scripts/env.sh && $(VENV)/python -m pytest -q -n auto --maxprocesses 4 --dist worksteal
 
 test-fast: setup
-	source scripts/env.sh && $(VENV)/python -m pytest -q -n auto --dist worksteal -m "not slow"
+	source scripts/env.sh && $(VENV)/python -m pytest -q -n auto --maxprocesses 4 --dist worksteal -m "not slow"
