@@ -51,8 +51,9 @@ mode, each swing costing `swing_weight` (the paper's w_F) times its arc, so the
 formation flexes only where it must. The path then carries both swing angles as two more
 Bezier coordinates and the dense check adds base against base. Where swinging formations
 squeeze through (a 0.9 m corridor with a turn), a centimetre decides: a pair that fails
-here although each of its candidates gets through alone, one of them only by swinging, is
-searched again on the lattice twice as fine everywhere (`fine`).
+here although each of its candidates gets through alone, one of them only by swinging (or
+any pair that fails here, where the object's passage is narrow), is searched again on the
+lattice twice as fine everywhere (`fine`).
 """
 
 from __future__ import annotations
@@ -404,6 +405,11 @@ class TransportPlanner:
         tried on the finer lattice)?"""
         return self.config.fallback_refine > 1 and self.single_feasible(i) and i in self._swings_alone
 
+    def _fine_may_help(self, i: int) -> bool:
+        """Is a pair with candidate i that fails here worth the lattice twice as fine: i gets
+        through alone only by swinging, or the object's passage is narrow (`_narrow`)?"""
+        return self.swings_alone(i) or self._narrow
+
     def on_fine_lattice(self, i: int) -> bool:
         """Was candidate i (and so every pair with it) handed to a fallback lattice?"""
         return i in self._handed
@@ -432,7 +438,7 @@ class TransportPlanner:
         if handed:
             return getattr(self, "fine" if "fine" in handed else "fine_start").plan(i, j)
         plan, reason = self._attempts(i, j)
-        for fallback, needed in ((self.fine_start, self._wedged), (self.fine, self.swings_alone)):
+        for fallback, needed in ((self.fine_start, self._wedged), (self.fine, self._fine_may_help)):
             if plan is None and (needed(i) or needed(j)):
                 fine_plan, fine_reason = fallback._attempts(i, j)
                 if fine_plan is not None:
