@@ -352,8 +352,11 @@ class TransportPlanner:
     def _alone_reaches_goal(self, i: int) -> bool:
         """Single-robot search on this lattice, rigid first, then swinging (noted in
         `_swings_alone`); each on the 2x pooling first (no path there proves none here, at an
-        eighth of the cost)."""
-        for flexible in (False, True) if self.flexible else (False,):
+        eighth of the cost). A fallback planner is never asked whether a candidate needs the
+        swing, so it runs the swinging search alone, which finds every rigid way too: a
+        candidate that cannot get through costs one exhaustive search there, not two."""
+        kinds = (False, True) if self.flexible else (False,)
+        for flexible in kinds if self.config.fallback_refine > 1 else kinds[-1:]:
             cell = self._start_cell((i,), [self._stack(None, False), self._stack(i, flexible)])
             allowed = np.ones((len(self._stack(i, flexible)), 1), dtype=np.uint8)
             if cell is not None and all(len(self._search(i, None, flexible, allowed, cell, coarse)) > 0 for coarse in (True, False)):
