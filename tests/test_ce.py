@@ -176,15 +176,52 @@ def test_permuting_candidates_permutes_the_affinity():
     assert torch.equal(torch.isfinite(B), finite) and torch.allclose(B[finite], expected[finite], atol=1e-6)
 
 
-def test_padded_sequences_give_the_outputs_of_the_unpadded_ones():
-    from cograsp_ms.ce.networks import bigru
+@pytest.mark.parametrize("grad", [False, True], ids=["modules", "stepped"])
+def test_padded_sequences_give_the_outputs_of_the_unpadded_ones(grad):
+    from cograsp_ms.ce.recurrence import bigrus
 
     torch.manual_seed(0)
     gru = torch.nn.GRU(3, 4, batch_first=True, bidirectional=True)
     x = torch.randn(2, 6, 3)
-    out = bigru(gru, x, torch.tensor([6, 4]))
-    assert torch.allclose(out[1, :4], gru(x[1:, :4])[0][0], atol=1e-6) and (out[1, 4:] == 0).all()
-    assert torch.allclose(out[0], gru(x[:1])[0][0], atol=1e-6)
+    with torch.set_grad_enabled(grad):
+        out = bigrus([gru], [x], [torch.tensor([6, 4])])[0]
+        assert torch.allclose(out[1, :4], gru(x[1:, :4])[0][0], atol=1e-6) and (out[1, 4:] == 0).all()
+        assert torch.allclose(out[0], gru(x[:1])[0][0], atol=1e-6)
+
+
+def test_grus_stepped_together_give_the_outputs_and_gradients_of_the_modules():
+    from cograsp_ms.ce.recurrence import bigrus
+
+    torch.manual_seed(0)
+    grus = [torch.nn.GRU(i, 5, batch_first=True, bidirectional=True) for i in (3, 7)]
+    xs = [torch.randn(2, 4, 3, requires_grad=True), torch.randn(2, 9, 7, requires_grad=True)]
+    lengths = [None, torch.tensor([9, 5])]
+    weights = [torch.randn(2, x.shape[1], 10) for x in xs]
+
+    def run(fn):
+        for g in grus:
+            g.zero_grad()
+        xs[0].grad = xs[1].grad = None
+        outs = fn()
+        sum((o * w).sum() for o, w in zip(outs, weights)).backward()
+        return outs, [x.grad.clone() for x in xs], [p.grad.clone() for g in grus for p in g.parameters()]
+
+    from cograsp_ms.ce.recurrence import _module
+
+    stepped = run(lambda: bigrus(grus, xs, lengths))
+    reference = run(lambda: [_module(g, x, n) for g, x, n in zip(grus, xs, lengths)])
+    for a, b in zip([t for group in stepped for t in group], [t for group in reference for t in group]):
+        assert torch.allclose(a, b, atol=1e-5)
+
+
+def test_the_recurrence_backward_matches_numerical_gradients():
+    from cograsp_ms.ce.recurrence import _Recurrence
+
+    g = torch.Generator().manual_seed(0)
+    D, B, L, H = 3, 2, 5, 4
+    inputs = [torch.randn(*shape, generator=g, dtype=torch.float64, requires_grad=True)
+              for shape in ((D, B, L, 3 * H), (D, H, 3 * H), (D, 1, 3 * H))]  # fmt: skip
+    assert torch.autograd.gradcheck(_Recurrence.apply, inputs)
 
 
 # ---------------------------------------------------------------- learning

@@ -18,10 +18,10 @@ import torch
 import torch.nn.functional as F
 import torchvision
 from torch import nn
-from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
 from cograsp_ms.ce.config import CEConfig
 from cograsp_ms.ce.inputs import G_FEATURES, V_FEATURES, prepare
+from cograsp_ms.ce.recurrence import bigrus
 from cograsp_ms.errors import InputError
 
 BACKBONE_FEATURES = 512
@@ -38,15 +38,6 @@ def mlp(sizes: list[int]) -> nn.Sequential:
     return nn.Sequential(*layers)
 
 
-def bigru(gru: nn.GRU, x: torch.Tensor, lengths: torch.Tensor | None = None) -> torch.Tensor:
-    """Outputs (B, L, 2H) of a batch-first Bi-GRU over padded sequences of `lengths`
-    (packed so padding never enters the backward direction); padded steps are zero."""
-    if lengths is None or bool((lengths == x.shape[1]).all()):
-        return gru(x)[0]
-    packed = pack_padded_sequence(x, lengths.cpu(), batch_first=True, enforce_sorted=False)
-    return pad_packed_sequence(gru(packed)[0], batch_first=True, total_length=x.shape[1])[0]
-
-
 class SetEncoder(nn.Module):
     """MLP head over each element, a Bi-GRU over the sequence, mean over its outputs."""
 
@@ -55,8 +46,11 @@ class SetEncoder(nn.Module):
         self.head = mlp([in_dim, c.element_hidden, c.element_dim])
         self.gru = nn.GRU(c.element_dim, c.set_hidden, batch_first=True, bidirectional=True)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return bigru(self.gru, self.head(x)).mean(1)
+
+def encode_sets(encoders: list[SetEncoder], sets: list[torch.Tensor]) -> list[torch.Tensor]:
+    """(B, 2H) codes of each (B, n, features) set by its encoder, the GRUs run together."""
+    outputs = bigrus([e.gru for e in encoders], [e.head(x) for e, x in zip(encoders, sets)])
+    return [o.mean(1) for o in outputs]
 
 
 class SceneEncoder(nn.Module):
@@ -69,8 +63,13 @@ class SceneEncoder(nn.Module):
         self.candidates = SetEncoder(G_FEATURES, c)
         self.dim = c.map_dim + 4 * c.set_hidden
 
-    def forward(self, map_features: torch.Tensor, vf: torch.Tensor, gf: torch.Tensor) -> torch.Tensor:
-        return torch.cat([self.map_head(map_features), self.vertices(vf), self.candidates(gf)], dim=1)
+    def forward(self, map_features: torch.Tensor, codes: list[torch.Tensor]) -> torch.Tensor:
+        """`codes`: this encoder's (V, G) set codes, from `encode_sets` over `set_encoders`."""
+        return torch.cat([self.map_head(map_features), *codes], dim=1)
+
+    @property
+    def set_encoders(self) -> list[SetEncoder]:
+        return [self.vertices, self.candidates]
 
 
 class CentreNet(nn.Module):
@@ -80,9 +79,9 @@ class CentreNet(nn.Module):
         self.candidate = mlp([G_FEATURES, c.element_hidden, c.candidate_dim])
         self.out = mlp([c.candidate_dim + self.scene.dim] + [c.head_hidden] * c.head_layers + [c.embed_dim])
 
-    def forward(self, map_features, vf, gf) -> torch.Tensor:
-        """E_center (m, d) of every candidate of gf (1, m, 10)."""
-        scene = self.scene(map_features, vf, gf)
+    def forward(self, map_features, gf, codes) -> torch.Tensor:
+        """E_center (m, d) of every candidate of gf (1, m, 10); `codes` as SceneEncoder's."""
+        scene = self.scene(map_features, codes)
         h = torch.cat([self.candidate(gf[0]), scene.expand(gf.shape[1], -1)], dim=1)
         return F.normalize(self.out(h), dim=-1)
 
@@ -95,13 +94,13 @@ class ContextNet(nn.Module):
         self.gru = nn.GRU(c.candidate_dim + self.scene.dim, c.context_hidden, batch_first=True, bidirectional=True)
         self.out = mlp([2 * c.context_hidden] + [c.head_hidden] * c.head_layers + [c.embed_dim])
 
-    def forward(self, map_features, vf, gf, index: torch.Tensor, lengths: torch.Tensor | None = None) -> torch.Tensor:
+    def forward(self, map_features, gf, codes, index: torch.Tensor, lengths: torch.Tensor | None = None) -> torch.Tensor:
         """E_context (B, L, d) of the sequences G_context = gf[0][index] (B, L), each of
-        `lengths` (padded beyond), in canonical order."""
-        scene = self.scene(map_features, vf, gf)
+        `lengths` (padded beyond), in canonical order; `codes` as SceneEncoder's."""
+        scene = self.scene(map_features, codes)
         elements = self.candidate(gf[0][index])
         h = torch.cat([elements, scene.expand(*index.shape, -1)], dim=-1)
-        return F.normalize(self.out(bigru(self.gru, h, lengths)), dim=-1)
+        return F.normalize(self.out(bigrus([self.gru], [h], [lengths])[0]), dim=-1)
 
 
 def normalised_map(image: torch.Tensor, size: int) -> torch.Tensor:
@@ -156,6 +155,14 @@ class CEModel(nn.Module):
         with torch.set_grad_enabled(torch.is_grad_enabled() and not self.frozen):
             return self.backbone(normalised_map(image, self.config.map_size))
 
+    def embeddings(self, features, vf, gf, index: torch.Tensor, lengths: torch.Tensor | None = None):
+        """(E_center (m, d) of every candidate, E_context (B, L, d) of the sequences gf[0][index])
+        for prepared inputs (inputs.py), in canonical order."""
+        encoders = self.centre.scene.set_encoders + self.context.scene.set_encoders
+        codes = encode_sets(encoders, [vf, gf, vf, gf])
+        e_centre = self.centre(features, gf, codes[:2])
+        return e_centre, self.context(features, gf, codes[2:], index, lengths)
+
     @torch.no_grad()
     def affinity(self, image: torch.Tensor, V: torch.Tensor, G: torch.Tensor, handle: torch.Tensor) -> torch.Tensor:
         """A (m, m) in the given order of G; same-handle pairs (the diagonal included) are -inf."""
@@ -163,9 +170,8 @@ class CEModel(nn.Module):
         if m == 0:
             return torch.empty(0, 0)
         vf, gf, order = prepare(V, G, handle)
-        features = self.map_features(image)
-        e_centre = self.centre(features, vf, gf)
-        e_context = self.context(features, vf, gf, torch.arange(m)[None])[0]
+        e_centre, e_context = self.embeddings(self.map_features(image), vf, gf, torch.arange(m)[None])
+        e_context = e_context[0]
         inverse = torch.argsort(order)
         A = (e_centre @ e_context.T)[inverse][:, inverse]
         return A.masked_fill(handle[:, None] == handle[None, :], float("-inf"))

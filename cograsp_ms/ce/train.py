@@ -75,7 +75,7 @@ class _Run:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(config.seed)
             self.model = CEModel(config, load_weights=resume is None)
-        self.optimizer = torch.optim.AdamW([p for p in self.model.parameters() if p.requires_grad], lr=config.lr, weight_decay=config.weight_decay, foreach=True)
+        self.optimizer = torch.optim.AdamW([p for p in self.model.parameters() if p.requires_grad], lr=config.lr, weight_decay=config.weight_decay, fused=True)
         self.scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(self.optimizer, mode="min", factor=config.lr_factor, patience=config.lr_patience)
         self.history: list[dict] = []
         self.best = {"val_loss": float("inf"), "epoch": None}
@@ -119,11 +119,12 @@ class _Run:
         p, c = scenario["prepared"], self.config
         index, positive, lengths = sample_contexts(p["S"], p["handle"], centres, context_size(p["S"], c.alpha), rng)
         features = self._map_features(scenario)
-        e_centre = self.model.centre(features, p["vf"], p["gf"])[torch.from_numpy(centres)]
         if c.context_set == "all":
-            e_context = self.model.context(features, p["vf"], p["gf"], torch.arange(p["gf"].shape[1])[None])[0][index]
+            e_centre, e_context = self.model.embeddings(features, p["vf"], p["gf"], torch.arange(p["gf"].shape[1])[None])
+            e_context = e_context[0][index]
         else:
-            e_context = self.model.context(features, p["vf"], p["gf"], index, lengths)
+            e_centre, e_context = self.model.embeddings(features, p["vf"], p["gf"], index, lengths)
+        e_centre = e_centre[torch.from_numpy(centres)]
         return negative_sampling_loss((e_context * e_centre[:, None]).sum(-1), positive, lengths, c.tau)
 
     def _epoch(self, epoch: int, progress) -> float:

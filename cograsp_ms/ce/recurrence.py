@@ -1,0 +1,117 @@
+"""Bi-GRUs over padded sequences, several stepped together when gradients are needed.
+
+Why. On a CPU, training through `nn.GRU` runs each direction of each GRU as its own loop
+of small per-time-step operations, and the loop overhead, not arithmetic, is what a
+training step costs: the CE model's four set encoders and its context GRU take about 460
+sequential steps per batch. `bigrus` steps every direction of every GRU given to it in one
+loop instead (a batched matmul per step), with the input projections of all time steps
+computed up front, so a batch costs as many steps as its longest sequence; the recurrence
+has a hand-written backward (`_Recurrence`) that accumulates the weight gradients in one
+matmul after the loop instead of one per step. It computes
+`nn.GRU`'s own equations with the module's own parameters (checkpoints are unchanged);
+without gradients the modules' fused kernels are faster, so they are used then.
+
+Sequences are (B, L, I) batch-first, padded beyond their `lengths` (None: all L); outputs
+(B, L, 2H) are zero at padded steps and the backward direction never sees the padding.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
+
+
+def bigrus(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch.Tensor | None] | None = None) -> list[torch.Tensor]:
+    """Outputs of each one-layer bidirectional batch-first `grus[k]` over `inputs[k]`."""
+    lengths = lengths or [None] * len(grus)
+    if torch.is_grad_enabled() and len({x.shape[0] for x in inputs}) == 1 and len({g.hidden_size for g in grus}) == 1:
+        return _stepped(grus, inputs, lengths)
+    return [_module(g, x, n) for g, x, n in zip(grus, inputs, lengths)]
+
+
+def _module(gru: nn.GRU, x: torch.Tensor, lengths: torch.Tensor | None) -> torch.Tensor:
+    if lengths is None or bool((lengths == x.shape[1]).all()):
+        return gru(x)[0]
+    packed = pack_padded_sequence(x, lengths.cpu(), batch_first=True, enforce_sorted=False)
+    return pad_packed_sequence(gru(packed)[0], batch_first=True, total_length=x.shape[1])[0]
+
+
+def _reversed_index(lengths: torch.Tensor, L: int) -> torch.Tensor:
+    """(B, L) time indices that reverse each sequence within its length (padding stays)."""
+    t = torch.arange(L)[None]
+    return torch.where(t < lengths[:, None], lengths[:, None] - 1 - t, t)
+
+
+def _stepped(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch.Tensor | None]) -> list[torch.Tensor]:
+    B, H = inputs[0].shape[0], grus[0].hidden_size
+    L = max(x.shape[1] for x in inputs)
+    projected, w_hh, b_hh, reverse = [], [], [], []
+    for gru, x, n in zip(grus, inputs, lengths):
+        n = torch.full((B,), x.shape[1]) if n is None else n
+        back = _reversed_index(n, x.shape[1])
+        reverse.append((back, n))
+        for suffix, seq in (("", x), ("_reverse", x.gather(1, back[..., None].expand_as(x)))):
+            gi = torch.nn.functional.linear(seq, getattr(gru, "weight_ih_l0" + suffix), getattr(gru, "bias_ih_l0" + suffix))
+            projected.append(torch.nn.functional.pad(gi, (0, 0, 0, L - x.shape[1])))
+            w_hh.append(getattr(gru, "weight_hh_l0" + suffix).T)
+            b_hh.append(getattr(gru, "bias_hh_l0" + suffix))
+    gi = torch.stack(projected)  # (D, B, L, 3H), D = 2 * len(grus)
+    w, b = torch.stack(w_hh), torch.stack(b_hh)[:, None]  # (D, H, 3H), (D, 1, 3H)
+    out = _Recurrence.apply(gi, w, b)  # (D, B, L, H)
+    results = []
+    for k, (x, (back, n)) in enumerate(zip(inputs, reverse)):
+        Lk = x.shape[1]
+        forward, backward = out[2 * k, :, :Lk], out[2 * k + 1, :, :Lk]
+        backward = backward.gather(1, back[..., None].expand_as(backward))
+        valid = (torch.arange(Lk)[None] < n[:, None])[..., None]
+        results.append(torch.cat([forward, backward], dim=-1) * valid)
+    return results
+
+
+class _Recurrence(torch.autograd.Function):
+    """States h (D, B, L, H) of D independent GRU recurrences over input projections
+    gi (D, B, L, 3H) (gates r, z, n as in nn.GRU, input bias included), with recurrent
+    weights w (D, H, 3H) (weight_hh transposed) and biases b (D, 1, 3H), from h = 0."""
+
+    @staticmethod
+    def forward(ctx, gi, w, b):
+        D, B, L, three_h = gi.shape
+        H = three_h // 3
+        h = gi.new_zeros(D, B, H)
+        gates, candidates = gi[..., : 2 * H].unbind(2), gi[..., 2 * H :].unbind(2)
+        previous, r_s, z_s, n_s, an_s = [], [], [], [], []
+        for t in range(L):
+            a_gates, a_n = torch.baddbmm(b, h, w).split([2 * H, H], dim=-1)
+            r, z = torch.sigmoid(gates[t] + a_gates).chunk(2, dim=-1)
+            n = torch.tanh(candidates[t] + r * a_n)
+            previous.append(h)
+            h = n + z * (h - n)
+            r_s.append(r), z_s.append(z), n_s.append(n), an_s.append(a_n)
+        stack = lambda xs: torch.stack(xs, dim=2)  # noqa: E731
+        h_prev, r, z, n, a_n = map(stack, (previous, r_s, z_s, n_s, an_s))
+        states = torch.cat([h_prev[:, :, 1:], h[:, :, None]], dim=2)
+        ctx.save_for_backward(w, h_prev, r, z, n, a_n)
+        return states
+
+    @staticmethod
+    def backward(ctx, grad):
+        w, h_prev, r, z, n, a_n = ctx.saved_tensors
+        L = grad.shape[2]
+        # d(pre-activation)/d(h_t) per gate, all steps at once: da_t = [dh_t, dh_t, dh_t] * m_t
+        dn = (1 - z) * (1 - n * n)  # dh -> tanh pre-activation
+        m = torch.cat([dn * a_n * r * (1 - r), (h_prev - n) * z * (1 - z), dn * r], dim=-1).unbind(2)
+        z_t, grads, w_t = z.unbind(2), grad.unbind(2), w.transpose(1, 2)
+        dh, das, dhs = torch.zeros_like(grads[0]), [None] * L, [None] * L
+        for t in range(L - 1, -1, -1):
+            dh = grads[t] + dh
+            da = torch.cat([dh, dh, dh], dim=-1) * m[t]
+            das[t], dhs[t] = da, dh
+            dh = torch.baddbmm(dh * z_t[t], da, w_t)
+        da, dh = torch.stack(das, dim=2), torch.stack(dhs, dim=2)
+        H = dh.shape[-1]
+        d_gi = torch.cat([da[..., : 2 * H], dh * dn], dim=-1)
+        D = da.shape[0]
+        d_w = torch.bmm(h_prev.reshape(D, -1, H).transpose(1, 2), da.reshape(D, -1, 3 * H))
+        d_b = da.sum(dim=(1, 2))[:, None]
+        return d_gi, d_w, d_b
