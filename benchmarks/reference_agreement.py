@@ -29,13 +29,14 @@ from cograsp_ms.planning.planner import FAST, REFERENCE, PlannerConfig, Transpor
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
+
 @dataclass
 class Draw:
-    """One scenario of a half, its fast planner and the pairs sampled from it."""
+    """One scenario of a half and the pairs sampled from it. Its planners are built when it
+    is compared and dropped after: one planner of a tight scene holds gigabytes of masks."""
 
     scenario: Scenario
     candidates: list[Candidate]
-    planner: TransportPlanner
     pairs: list[tuple[int, int]]
 
 
@@ -47,9 +48,8 @@ def sample_pairs(entries, n_pairs: int, rng: np.random.Generator, config: Planne
     for entry in entries:
         scenario = random_scenario(entry, rng)
         candidates = grasp_candidates(scenario)
-        planner = TransportPlanner(scenario, candidates, config)
-        eligible = needs_planning(planner)
-        draws.append(Draw(scenario, candidates, planner, [eligible[k] for k in rng.permutation(len(eligible))]))
+        eligible = needs_planning(TransportPlanner(scenario, candidates, config))
+        draws.append(Draw(scenario, candidates, [eligible[k] for k in rng.permutation(len(eligible))]))
     share = [0] * len(draws)
     while sum(share) < n_pairs and any(n < len(d.pairs) for n, d in zip(share, draws)):
         for k, d in enumerate(draws):
@@ -60,22 +60,24 @@ def sample_pairs(entries, n_pairs: int, rng: np.random.Generator, config: Planne
     return draws
 
 
-def compare(draws: list[Draw], reference_config: PlannerConfig = REFERENCE) -> dict:
-    """Fast against reference on every sampled pair, one scenario's lattices at a time (the
-    reference's are 8x larger): `draws` is emptied as it goes."""
+def compare(draws: list[Draw], config: PlannerConfig = FAST, reference_config: PlannerConfig = REFERENCE) -> dict:
+    """Fast against reference on every sampled pair, one scenario's planners at a time (the
+    reference's lattices are 8x larger): `draws` is emptied as it goes."""
     rows, scenarios, start = [], [], time.perf_counter()
     while draws:
         d = draws.pop(0)
         scenarios.append([d.scenario.scene.name, d.scenario.obj.name, d.scenario.table, round(d.scenario.yaw, 4), len(d.pairs)])
-        reference, first = TransportPlanner(d.scenario, d.candidates, reference_config), len(rows)
+        planner, first = TransportPlanner(d.scenario, d.candidates, config), len(rows)
+        reference = TransportPlanner(d.scenario, d.candidates, reference_config)
         for i, j in d.pairs:
-            fast, fast_reason = d.planner.plan(i, j)
+            fast, fast_reason = planner.plan(i, j)
             ref, ref_reason = reference.plan(i, j)
             rows.append(dict(scene=d.scenario.scene.name, object=d.scenario.obj.name, table=d.scenario.table,
                              yaw=round(d.scenario.yaw, 4), pair=[i, j], fast=fast is not None, reference=ref is not None,
                              fast_reason=fast_reason, reference_reason=ref_reason,
-                             fallback=d.planner.on_fine_lattice(i) or d.planner.on_fine_lattice(j),
+                             fallback=planner.on_fine_lattice(i) or planner.on_fine_lattice(j),
                              fast_clearance_m=None if fast is None else round(fast.verify(d.scenario).min_clearance_m, 4)))  # fmt: skip
+        del planner, reference
         print(json.dumps(dict(scenario=scenarios[-1], seconds=round(time.perf_counter() - start, 1),
                               disagreements=[r["pair"] for r in rows[first:] if r["fast"] != r["reference"]])), file=sys.stderr, flush=True)  # fmt: skip
     fast_only = [r for r in rows if r["fast"] and not r["reference"]]
@@ -109,7 +111,7 @@ def main():
     halves = {"tight": (TIGHT, np.random.default_rng([args.seed, 1])), "shipped": (SHIPPED, np.random.default_rng(args.seed))}
     if args.tight or args.shipped:
         halves = {k: v for k, v in halves.items() if (k == "tight") == args.tight}
-    out = {name: compare(sample_pairs(entries, args.pairs, rng, fast), reference) for name, (entries, rng) in halves.items()}
+    out = {name: compare(sample_pairs(entries, args.pairs, rng, fast), fast, reference) for name, (entries, rng) in halves.items()}
     out["provenance"] = provenance(fast, reference_config=asdict(reference), seed=args.seed, pairs_per_half=args.pairs)
     print(json.dumps(out))
 
