@@ -83,10 +83,10 @@ class _Recurrence(torch.autograd.Function):
         previous, r_s, z_s, n_s, an_s = [], [], [], [], []
         for t in range(L):
             a_gates, a_n = torch.baddbmm(b, h, w).split([2 * H, H], dim=-1)
-            r, z = torch.sigmoid(gates[t] + a_gates).chunk(2, dim=-1)
-            n = torch.tanh(candidates[t] + r * a_n)
+            r, z = torch.sigmoid_(gates[t] + a_gates).chunk(2, dim=-1)
+            n = torch.tanh_(torch.addcmul(candidates[t], r, a_n))
             previous.append(h)
-            h = n + z * (h - n)
+            h = torch.lerp(n, h, z)  # n + z (h - n)
             r_s.append(r), z_s.append(z), n_s.append(n), an_s.append(a_n)
         stack = lambda xs: torch.stack(xs, dim=2)  # noqa: E731
         h_prev, r, z, n, a_n = map(stack, (previous, r_s, z_s, n_s, an_s))
@@ -98,20 +98,20 @@ class _Recurrence(torch.autograd.Function):
     def backward(ctx, grad):
         w, h_prev, r, z, n, a_n = ctx.saved_tensors
         L = grad.shape[2]
-        # d(pre-activation)/d(h_t) per gate, all steps at once: da_t = [dh_t, dh_t, dh_t] * m_t
+        # d(pre-activation)/d(h_t) per gate, all steps at once: da_t = dh_t * m_t per gate
         dn = (1 - z) * (1 - n * n)  # dh -> tanh pre-activation
-        m = torch.cat([dn * a_n * r * (1 - r), (h_prev - n) * z * (1 - z), dn * r], dim=-1).unbind(2)
+        m = torch.stack([dn * a_n * r * (1 - r), (h_prev - n) * z * (1 - z), dn * r], dim=3).unbind(2)  # (D, B, 3, H) per step
         z_t, grads, w_t = z.unbind(2), grad.unbind(2), w.transpose(1, 2)
-        dh, das, dhs = torch.zeros_like(grads[0]), [None] * L, [None] * L
+        D, B, H = grads[0].shape
+        das, dhs = [None] * L, [None] * L
+        dh = grads[L - 1]
         for t in range(L - 1, -1, -1):
-            dh = grads[t] + dh
-            da = torch.cat([dh, dh, dh], dim=-1) * m[t]
+            da = (dh[:, :, None] * m[t]).view(D, B, 3 * H)
             das[t], dhs[t] = da, dh
-            dh = torch.baddbmm(dh * z_t[t], da, w_t)
+            if t > 0:
+                dh = torch.baddbmm(torch.addcmul(grads[t - 1], dh, z_t[t]), da, w_t)
         da, dh = torch.stack(das, dim=2), torch.stack(dhs, dim=2)
-        H = dh.shape[-1]
         d_gi = torch.cat([da[..., : 2 * H], dh * dn], dim=-1)
-        D = da.shape[0]
         d_w = torch.bmm(h_prev.reshape(D, -1, H).transpose(1, 2), da.reshape(D, -1, 3 * H))
         d_b = da.sum(dim=(1, 2))[:, None]
         return d_gi, d_w, d_b
