@@ -34,7 +34,7 @@ import numpy as np
 
 from cograsp_ms.errors import InputError
 
-BUNDLED_MODEL = Path(__file__).resolve().parent.parent / "assets" / "models" / "ce_train_quarter.pt"
+BUNDLED_MODEL = Path(__file__).resolve().parent.parent / "assets" / "models" / "ce_train.pt"
 NAMES = ("ce", "random", "brute_force", "oracle")
 
 

@@ -29,7 +29,7 @@ def add_parsers(sub, add_output) -> None:
     p = sub.add_parser("evaluate", help="task evaluation in full physics: a policy's pairs planned and executed until one carries the object")
     p.add_argument("--split", required=True, help="shipped split name (generalization, train, lab, smoke, ...) or a split .json")
     p.add_argument("--policy", default="ce", help="ce (default), random, brute_force, oracle, or MODULE:CLASS (your own, see README)")
-    p.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled assets/models/ce_train_quarter.pt)")
+    p.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled assets/models/ce_train.pt)")
     p.add_argument("--baselines", nargs="*", default=["random"], metavar="POLICY",
                    help="policies evaluated beside it under the same protocol (default: random; e.g. random brute_force)")  # fmt: skip
     p.add_argument("--k", nargs="+", type=_positive, default=[1, 3, 5], help="success@k reported for these k; max(k) pairs are tried")
