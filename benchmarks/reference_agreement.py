@@ -77,7 +77,7 @@ def compare(draws: list[Draw], config: PlannerConfig = FAST, reference_config: P
                              fast_reason=fast_reason, reference_reason=ref_reason,
                              fallback=planner.on_fine_lattice(i) or planner.on_fine_lattice(j),
                              fast_clearance_m=None if fast is None else round(fast.verify(d.scenario).min_clearance_m, 4)))  # fmt: skip
-        del planner, reference
+        del planner, reference  # freed before the next scenario builds its own, not after
         print(json.dumps(dict(scenario=scenarios[-1], seconds=round(time.perf_counter() - start, 1),
                               disagreements=[r["pair"] for r in rows[first:] if r["fast"] != r["reference"]])), file=sys.stderr, flush=True)  # fmt: skip
     fast_only = [r for r in rows if r["fast"] and not r["reference"]]

@@ -190,7 +190,7 @@ def test_padded_sequences_give_the_outputs_of_the_unpadded_ones(grad):
 
 
 def test_grus_stepped_together_give_the_outputs_and_gradients_of_the_modules():
-    from cograsp_ms.ce.recurrence import bigrus
+    from cograsp_ms.ce.recurrence import _module, bigrus
 
     torch.manual_seed(0)
     grus = [torch.nn.GRU(i, 5, batch_first=True, bidirectional=True) for i in (3, 7)]
@@ -205,8 +205,6 @@ def test_grus_stepped_together_give_the_outputs_and_gradients_of_the_modules():
         outs = fn()
         sum((o * w).sum() for o, w in zip(outs, weights)).backward()
         return outs, [x.grad.clone() for x in xs], [p.grad.clone() for g in grus for p in g.parameters()]
-
-    from cograsp_ms.ce.recurrence import _module
 
     stepped = run(lambda: bigrus(grus, xs, lengths))
     reference = run(lambda: [_module(g, x, n) for g, x, n in zip(grus, xs, lengths)])

@@ -18,6 +18,7 @@ Sequences are (B, L, I) batch-first, padded beyond their `lengths` (None: all L)
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
@@ -52,8 +53,8 @@ def _stepped(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch
         back = _reversed_index(n, x.shape[1])
         reverse.append((back, n))
         for suffix, seq in (("", x), ("_reverse", x.gather(1, back[..., None].expand_as(x)))):
-            gi = torch.nn.functional.linear(seq, getattr(gru, "weight_ih_l0" + suffix), getattr(gru, "bias_ih_l0" + suffix))
-            projected.append(torch.nn.functional.pad(gi, (0, 0, 0, L - x.shape[1])))
+            gi = F.linear(seq, getattr(gru, "weight_ih_l0" + suffix), getattr(gru, "bias_ih_l0" + suffix))
+            projected.append(F.pad(gi, (0, 0, 0, L - x.shape[1])))
             w_hh.append(getattr(gru, "weight_hh_l0" + suffix).T)
             b_hh.append(getattr(gru, "bias_hh_l0" + suffix))
     gi = torch.stack(projected)  # (D, B, L, 3H), D = 2 * len(grus)
@@ -80,16 +81,14 @@ class _Recurrence(torch.autograd.Function):
         H = three_h // 3
         h = gi.new_zeros(D, B, H)
         gates, candidates = gi[..., : 2 * H].unbind(2), gi[..., 2 * H :].unbind(2)
-        previous, r_s, z_s, n_s, an_s = [], [], [], [], []
+        steps = []  # (h_{t-1}, r, z, n, a_n) of every step, what the backward needs
         for t in range(L):
             a_gates, a_n = torch.baddbmm(b, h, w).split([2 * H, H], dim=-1)
             r, z = torch.sigmoid_(gates[t] + a_gates).chunk(2, dim=-1)
             n = torch.tanh_(torch.addcmul(candidates[t], r, a_n))
-            previous.append(h)
+            steps.append((h, r, z, n, a_n))
             h = torch.lerp(n, h, z)  # n + z (h - n)
-            r_s.append(r), z_s.append(z), n_s.append(n), an_s.append(a_n)
-        stack = lambda xs: torch.stack(xs, dim=2)  # noqa: E731
-        h_prev, r, z, n, a_n = map(stack, (previous, r_s, z_s, n_s, an_s))
+        h_prev, r, z, n, a_n = (torch.stack(xs, dim=2) for xs in zip(*steps))
         states = torch.cat([h_prev[:, :, 1:], h[:, :, None]], dim=2)
         ctx.save_for_backward(w, h_prev, r, z, n, a_n)
         return states
