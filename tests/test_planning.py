@@ -16,7 +16,8 @@ from cograsp_ms import cli
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
-from cograsp_ms.planning.planner import FAST, PlannerConfig
+from cograsp_ms.planning.cspace import FormationSpace
+from cograsp_ms.planning.planner import FAST, PlannerConfig, TransportPlanner
 from cograsp_ms.planning.timing import CarryLimits, FormationGeometricPath
 from cograsp_ms.planning.trajectory import timed
 from cograsp_ms.scenario import Scenario
@@ -140,6 +141,23 @@ def test_labels_symmetric_deterministic_and_zero_on_same_handle():
     handles = np.array([c.handle for c in first.candidates])
     assert not S[handles[:, None] == handles[None, :]].any()
     assert S.sum() > 0
+
+
+def test_masks_shared_across_scenarios_are_those_a_fresh_space_builds():
+    """Base masks are memoised per scene and object (and fallback window) across scenarios:
+    a candidate offset seen again at another yaw (up to floating-point noise) gets the
+    memoised mask, the one a space of its own builds, on the lattice and on a fallback window."""
+    first, second = Scenario.load("eval", "t_panel", 2, 6), Scenario.load("eval", "t_panel", 2, 8)
+    a, b = TransportPlanner(first, grasp_candidates(first)), TransportPlanner(second, grasp_candidates(second))
+    assert a.space is b.space and a.fine_start.space is b.fine_start.space
+    common = [(i, j) for i, x in enumerate(a.offsets) for j, y in enumerate(b.offsets) if np.abs(x - y).max() < 1e-9]
+    assert common
+    i, j = common[len(common) // 2]
+    memoised = a.fine_start.mask(i)
+    coarse = FormationSpace(second, b.lattice, b.space.object_margin, b.space.base_margin)
+    window = FormationSpace(second, b.fine_start.lattice, b.space.object_margin, b.space.base_margin, coarse, b.fine_start.window)
+    assert np.array_equal(b.fine_start.mask(j), memoised) and np.array_equal(memoised, window.base_mask(b.offsets[j]))
+    assert np.array_equal(b.mask(j), coarse.base_mask(b.offsets[j]))
 
 
 def test_refinement_plans_pairs_a_rigid_formation_cannot_carry(tmp_path):

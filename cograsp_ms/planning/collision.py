@@ -128,21 +128,59 @@ def body_hits(verts, counts, centres, radii, radius, x, y, yaw, ov, oc, ocent, o
 
 
 @numba.njit(cache=True)
-def _collide(verts, counts, centres, radii, radius, poses, ov, oc, ocent, orad, margin, field, fx0, fy0, fres, slack, out):
+def _collide(verts, counts, centres, radii, radius, poses, ov, oc, ocent, orad, margin, field, fx0, fy0, fres, slack, first_only, out):
+    """Fills out[p] for each pose (up to the first hit if `first_only`); the first hit's index or -1."""
     moved = np.empty((verts.shape[1], 2))
+    first = -1
     for p in range(poses.shape[0]):
         out[p] = body_hits(verts, counts, centres, radii, radius, poses[p, 0], poses[p, 1], poses[p, 2],
                            ov, oc, ocent, orad, margin, field, fx0, fy0, fres, slack, moved)  # fmt: skip
+        if out[p] and first < 0:
+            first = p
+            if first_only:
+                break
+    return first
+
+
+def _run(body: ConvexSet, poses: np.ndarray, obstacles: ConvexSet, margin: float, field: DistanceField | None, first_only: bool):
+    poses = np.ascontiguousarray(poses, dtype=float).reshape(-1, 3)
+    out = np.zeros(len(poses), dtype=np.bool_)
+    f = _NO_FIELD if field is None else field
+    first = -1
+    if len(obstacles.counts) and len(body.counts):
+        first = _collide(body.vertices, body.counts, body.centres, body.radii, body.radius, poses, obstacles.vertices, obstacles.counts,
+                         obstacles.centres, obstacles.radii, float(margin), f.values, f.x0, f.y0, FIELD_RES, FIELD_SLACK, first_only, out)  # fmt: skip
+    return out, first
 
 
 def collides(body: ConvexSet, poses: np.ndarray, obstacles: ConvexSet, margin: float = 0.0, field: DistanceField | None = None) -> np.ndarray:
     """Boolean (N,): does `body` placed at each (x, y, yaw) come within `margin` of an
     obstacle? `field`, a distance field of (at least) these obstacles, lets most poses
     skip the exact test."""
-    poses = np.ascontiguousarray(poses, dtype=float).reshape(-1, 3)
-    out = np.zeros(len(poses), dtype=np.bool_)
-    f = _NO_FIELD if field is None else field
-    if len(obstacles.counts) and len(body.counts):
-        _collide(body.vertices, body.counts, body.centres, body.radii, body.radius, poses, obstacles.vertices, obstacles.counts,
-                 obstacles.centres, obstacles.radii, float(margin), f.values, f.x0, f.y0, FIELD_RES, FIELD_SLACK, out)  # fmt: skip
-    return out
+    return _run(body, poses, obstacles, margin, field, False)[0]
+
+
+def first_collision(body: ConvexSet, poses: np.ndarray, obstacles: ConvexSet, margin: float = 0.0, field: DistanceField | None = None) -> int | None:
+    """Index of the first of `poses` at which `collides` is true, or None; stops there."""
+    first = _run(body, poses, obstacles, margin, field, True)[1]
+    return None if first < 0 else int(first)
+
+
+@numba.njit(cache=True)
+def _first_outside(poses, corners, x0, y0, x1, y1):
+    for p in range(poses.shape[0]):
+        c, s = np.cos(poses[p, 2]), np.sin(poses[p, 2])
+        for k in range(corners.shape[0]):
+            x = poses[p, 0] + c * corners[k, 0] - s * corners[k, 1]
+            y = poses[p, 1] + s * corners[k, 0] + c * corners[k, 1]
+            if x < x0 or x > x1 or y < y0 or y > y1:
+                return p
+    return -1
+
+
+def first_outside(poses: np.ndarray, corners: np.ndarray, bounds) -> int | None:
+    """Index of the first pose (x, y, yaw) at which a body with these corners (body frame)
+    leaves the rectangle `bounds` ((x0, y0), (x1, y1)), or None."""
+    (x0, y0), (x1, y1) = bounds
+    first = _first_outside(np.ascontiguousarray(poses, dtype=float).reshape(-1, 3), np.ascontiguousarray(corners, dtype=float), x0, y0, x1, y1)
+    return None if first < 0 else int(first)

@@ -13,11 +13,20 @@ from the walls, a base `base_margin` from walls and tables. A distance field of 
 obstacles decides most cells (from the object's bounding circle; from two covering and
 two inscribed circles of the base footprint); only cells in the thin band between fall
 back to the exact separating-axis test.
+
+Masks do not depend on the table or the yaw a scenario starts at, only on the scene, the
+object, the lattice, the margins and (for a base) its offset in the object frame; and the
+candidates of one scene and object repeat the same few hundred offsets at every table and
+yaw (they are sampled every 6 degrees about each handle in the world frame, and the paper's
+yaw grids are multiples of that). `FormationSpace.shared` keeps a space per scene and
+object in the process (and per fallback window: one per table), with its base masks, so a
+dataset run builds each mask once rather than once per scenario.
 """
 
 from __future__ import annotations
 
 import math
+from collections import OrderedDict
 
 import numba
 import numpy as np
@@ -102,6 +111,21 @@ def _base_mask_at(t1, t2, yaw, xs, ys, rx, ry, phi, field, fx0, fy0, fres,
                     break
 
 
+OFFSET_DECIMALS = 9
+"""Base offsets are rounded to the nanometre (and nano-radian) before a mask is built, so
+offsets that differ only by floating-point noise (the same candidate at another yaw) give
+one mask, whichever scenario builds it first."""
+SHARED_SPACES = 4
+"""Shared spaces a process keeps: a scene and object's, and its fallback lattices'."""
+SHARED_MASK_BYTES = 1 << 30
+"""Memory the base masks of all shared spaces of a process may take, packed 8 to a byte
+(a training scene's mask packs to 0.2 MB, a fallback lattice's to about 1.5 MB); the least
+recently used go first."""
+_shared_spaces: OrderedDict = OrderedDict()
+_shared_masks: OrderedDict = OrderedDict()
+_shared_mask_bytes = [0]
+
+
 def refined(coarse: np.ndarray, shape: tuple[int, int, int], factor: int) -> np.ndarray:
     """A (T, Y, X) mask carried over to the lattice `factor` times finer (Lattice.covering
     of the same bounds): a fine cell is free where the coarse cells on either side of it
@@ -124,13 +148,15 @@ class FormationSpace:
 
     A fallback lattice refines only part of the map: given the `coarser` space, its masks
     are computed within `window` (planar slices) and carried over from the coarser ones
-    elsewhere (`object_outside` here, `outside` of each base mask); bodies, obstacles and
-    distance fields are the coarser space's."""
+    elsewhere; bodies, obstacles and distance fields are the coarser space's. A shared
+    space (`shared`) memoises its base masks."""
 
-    def __init__(self, scenario, lattice: Lattice, object_margin: float, base_margin: float, coarser=None, window=None, object_outside=None):
-        self.scenario, self.lattice = scenario, lattice
+    def __init__(self, scenario, lattice: Lattice, object_margin: float, base_margin: float, coarser=None, window=None):
+        self.scenario, self.lattice, self.coarser = scenario, lattice, coarser
         self.object_margin, self.base_margin = object_margin, base_margin
         self.window = (slice(None), slice(None)) if window is None else window
+        self.key = None
+        """Set on a shared space: what its masks depend on (scene, object, lattices, margins, window)."""
         if coarser is None:
             walls, bounds = scenario.walls, scenario.scene.bounds
             # the bodies and obstacles, as convex pieces (the planner's dense check uses them too)
@@ -143,12 +169,32 @@ class FormationSpace:
         else:
             for name in ("object_body", "object_obstacles", "base_body", "base_obstacles", "object_field", "base_field"):
                 setattr(self, name, getattr(coarser, name))
-        self.object_free = self._object_mask(object_outside)
+        self.object_free = self._object_mask(None if coarser is None else self.refined(coarser.object_free))
         half_l, half_w = robot_model.FOOTPRINT[0] / 2, robot_model.FOOTPRINT[1] / 2
         self._rect = robot_model.FOOTPRINT_CORNERS
         # two circles covering the footprint, two inscribed in it
         self._a_out, self._r_out = half_l / 2, math.hypot(half_l / 2, half_w)
         self._b_in, self._r_in = half_l - half_w, half_w
+
+    @classmethod
+    def shared(cls, scenario, lattice: Lattice, object_margin: float, base_margin: float, coarser=None, window=None) -> FormationSpace:
+        """The space of the scenario's scene and object on this lattice (a fallback one:
+        with its shared `coarser` space and `window`), one per process; its base masks
+        memoised across the scenarios that share it."""
+        planar = None if window is None else tuple((w.start, w.stop) for w in window)
+        key = (scenario.scene, scenario.obj, lattice, object_margin, base_margin, None if coarser is None else coarser.key, planar)
+        space = _shared_spaces.pop(key, None)
+        if space is None:
+            space = cls(scenario, lattice, object_margin, base_margin, coarser, window)
+            space.key = key
+        _shared_spaces[key] = space
+        while len(_shared_spaces) > SHARED_SPACES:
+            _shared_spaces.popitem(last=False)
+        return space
+
+    def refined(self, coarse: np.ndarray) -> np.ndarray:
+        """A mask of the coarser space carried over to this lattice."""
+        return refined(coarse, self.lattice.shape, self.lattice.n_yaw // self.coarser.lattice.n_yaw)
 
     def _object_mask(self, outside) -> np.ndarray:
         lat, body, walls, f = self.lattice, self.object_body, self.object_obstacles, self.object_field
@@ -162,14 +208,31 @@ class FormationSpace:
                      walls.centres, walls.radii, self.object_margin, f.values, f.x0, f.y0, FIELD_RES, FIELD_SLACK, free[:, wy, wx])  # fmt: skip
         return free
 
-    def base_mask(self, offset, outside=None) -> np.ndarray:
+    def base_mask(self, offset) -> np.ndarray:
         """Mask of object poses at which a base attached at `offset` = (x, y, yaw) in the
-        object frame is clear (and the object too); `outside` the window."""
+        object frame is clear (and the object too)."""
+        offset = tuple(round(float(v), OFFSET_DECIMALS) for v in offset)
+        if self.key is None:
+            return self._base_mask(offset)
+        key = (self.key, offset)
+        packed = _shared_masks.pop(key, None)
+        if packed is None:
+            mask = self._base_mask(offset)
+            packed = np.packbits(mask, axis=None)
+            _shared_mask_bytes[0] += packed.nbytes
+        else:
+            mask = np.unpackbits(packed, count=math.prod(self.lattice.shape)).reshape(self.lattice.shape)
+        _shared_masks[key] = packed
+        while _shared_mask_bytes[0] > SHARED_MASK_BYTES and len(_shared_masks) > 1:
+            _shared_mask_bytes[0] -= _shared_masks.popitem(last=False)[1].nbytes
+        return mask
+
+    def _base_mask(self, offset: tuple[float, float, float]) -> np.ndarray:
         lat, obs, f = self.lattice, self.base_obstacles, self.base_field
         wy, wx = self.window
-        out = self.object_free.copy() if outside is None else outside & self.object_free
+        out = self.object_free.copy() if self.coarser is None else self.refined(self.coarser.base_mask(offset)) & self.object_free
         out[:, wy, wx] = self.object_free[:, wy, wx]
-        _base_mask(lat.xs()[wx], lat.ys()[wy], float(offset[0]), float(offset[1]), float(offset[2]), f.values, f.x0, f.y0, FIELD_RES,
+        _base_mask(lat.xs()[wx], lat.ys()[wy], offset[0], offset[1], offset[2], f.values, f.x0, f.y0, FIELD_RES,
                    self._a_out, self._r_out, self._b_in, self._r_in, FIELD_SLACK, FIELD_UNDERSTATES, self._rect, obs.vertices, obs.counts,
                    obs.centres, obs.radii, self.base_margin, out[:, wy, wx])  # fmt: skip
         return out

@@ -69,8 +69,8 @@ from scipy import ndimage
 from cograsp_ms import robot_model
 from cograsp_ms.candidates import Candidate
 from cograsp_ms.planning.bezier import through_waypoints
-from cograsp_ms.planning.collision import collides
-from cograsp_ms.planning.cspace import FormationSpace, refined
+from cograsp_ms.planning.collision import collides, first_collision, first_outside
+from cograsp_ms.planning.cspace import FormationSpace
 from cograsp_ms.planning.formation import compose, relative_pose, swung, transform_points
 from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.plan import Plan
@@ -185,10 +185,8 @@ class TransportPlanner:
     def space(self) -> FormationSpace:
         c = self.config
         margins = (c.object_clearance + c.lattice_slack, c.base_clearance + c.lattice_slack)
-        if self.window is None:
-            return FormationSpace(self.scenario, self.lattice, *margins)
-        coarser = self.parent.space
-        return FormationSpace(self.scenario, self.lattice, *margins, coarser, self.window, self._refined(coarser.object_free))
+        coarser = None if self.window is None else self.parent.space
+        return FormationSpace.shared(self.scenario, self.lattice, *margins, coarser, self.window)
 
     @cached_property
     def fine(self) -> TransportPlanner:
@@ -210,9 +208,6 @@ class TransportPlanner:
         refine = self.config.refine * self.config.fallback_refine
         return TransportPlanner(self.scenario, self.candidates, replace(self.config, refine=refine, fallback_refine=1), self, window)
 
-    def _refined(self, coarse: np.ndarray) -> np.ndarray:
-        return refined(coarse, self.lattice.shape, self.config.refine // self.parent.config.refine)
-
     @property
     def flexible(self) -> bool:
         return len(self.betas) > 1
@@ -220,8 +215,7 @@ class TransportPlanner:
     def mask(self, i: int) -> np.ndarray:
         """Object poses at which candidate i's unswung base (and the object) are clear."""
         if i not in self._masks:
-            outside = None if self.window is None else self._refined(self.parent.mask(i))
-            self._masks[i] = self.space.base_mask(self.offsets[i], outside)
+            self._masks[i] = self.space.base_mask(self.offsets[i])
         return self._masks[i]
 
     def modes(self, i: int) -> np.ndarray:
@@ -233,8 +227,7 @@ class TransportPlanner:
                 if k == self.unswung:
                     stack[k] = self.mask(i)
                 elif usable[k]:
-                    outside = None if self.window is None else self._refined(self.parent.modes(i)[k])
-                    stack[k] = self.space.base_mask(swung(self.offsets[i], self.grasp_local[i], beta), outside)
+                    stack[k] = self.space.base_mask(swung(self.offsets[i], self.grasp_local[i], beta))
             self._modes[i] = stack
             self._masks[i] = stack[self.unswung]  # share the memory
         return self._modes[i]
@@ -557,8 +550,8 @@ class TransportPlanner:
         reason, where = self._collision(obj, [bases[:, 0], bases[:, 1]])
         if reason is None and swings:
             space = self.space
-            bad = collides(space.base_body, relative_pose(bases[:, 0], bases[:, 1]), space.base_body, self.config.base_clearance)
-            reason, where = (Reason.BASE_BASE, int(np.argmax(bad))) if bad.any() else (None, None)
+            where = first_collision(space.base_body, relative_pose(bases[:, 0], bases[:, 1]), space.base_body, self.config.base_clearance)
+            reason = None if where is None else Reason.BASE_BASE
         return (None, None) if reason is None else (reason, configs[where])
 
     def _collision(self, obj: np.ndarray, bases: list[np.ndarray]) -> tuple[Reason | None, int | None]:
@@ -566,19 +559,15 @@ class TransportPlanner:
         against the walls and base poses (N, 3) each against walls, tables and the map
         bounds; (None, None) if all are clear by their clearances."""
         space, c = self.space, self.config
-        bad = collides(space.object_body, obj, space.object_obstacles, c.object_clearance, space.object_field)
-        if bad.any():
-            return Reason.OBJECT_WALL, int(np.argmax(bad))
-        (x0, y0), (x1, y1) = self.scenario.scene.bounds
-        corners = space.base_body.vertices[0]
+        first = first_collision(space.object_body, obj, space.object_obstacles, c.object_clearance, space.object_field)
+        if first is not None:
+            return Reason.OBJECT_WALL, first
         for poses in bases:
-            bad = collides(space.base_body, poses, space.base_obstacles, c.base_clearance, space.base_field)
-            if bad.any():
-                first = int(np.argmax(bad))
+            first = first_collision(space.base_body, poses, space.base_obstacles, c.base_clearance, space.base_field)
+            if first is not None:
                 wall = collides(space.base_body, poses[first], space.object_obstacles, c.base_clearance)[0]
                 return (Reason.BASE_WALL if wall else Reason.BASE_TABLE), first
-            world = transform_points(poses, corners)
-            bad = (world[..., 0].min(1) < x0) | (world[..., 0].max(1) > x1) | (world[..., 1].min(1) < y0) | (world[..., 1].max(1) > y1)
-            if bad.any():
-                return Reason.OUT_OF_BOUNDS, int(np.argmax(bad))
+            first = first_outside(poses, space.base_body.vertices[0], self.scenario.scene.bounds)
+            if first is not None:
+                return Reason.OUT_OF_BOUNDS, first
         return None, None
