@@ -70,6 +70,8 @@ def through_waypoints(waypoints: np.ndarray, boxes_lo: np.ndarray, boxes_hi: np.
             after = w[inner] + reach[inner, None] * tangent[inner]
             settled |= (np.all((before >= boxes_lo[inner - 1]) & (before <= boxes_hi[inner - 1]), axis=1)
                         & np.all((after >= boxes_lo[inner]) & (after <= boxes_hi[inner]), axis=1))  # fmt: skip
+            if settled.all():
+                break
             reach[inner[~settled]] /= 2
         reach[inner[~settled]] = 0.0
     control = np.empty((m, 4, w.shape[1]))
