@@ -17,6 +17,7 @@ from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
 from cograsp_ms.planning.cspace import FormationSpace
+from cograsp_ms.planning.formation import compose, placed_bases, swung
 from cograsp_ms.planning.planner import FAST, PlannerConfig, TransportPlanner
 from cograsp_ms.planning.timing import CarryLimits, FormationGeometricPath
 from cograsp_ms.planning.trajectory import timed
@@ -158,6 +159,16 @@ def test_masks_shared_across_scenarios_are_those_a_fresh_space_builds():
     window = FormationSpace(second, b.fine_start.lattice, b.space.object_margin, b.space.base_margin, coarse, b.fine_start.window)
     assert np.array_equal(b.fine_start.mask(j), memoised) and np.array_equal(memoised, window.base_mask(b.offsets[j]))
     assert np.array_equal(b.mask(j), coarse.base_mask(b.offsets[j]))
+
+
+def test_placed_bases_is_compose_of_swung_offsets():
+    """The dense check's one-pass placement of both bases equals composing each object frame
+    with the base's offset swung about its handle (bit for bit: labels must not change)."""
+    rng = np.random.default_rng(3)
+    q = np.column_stack([rng.uniform(-5, 5, (500, 2)), rng.uniform(-7, 7, 500), rng.uniform(-0.6, 0.6, (500, 2))])
+    offsets, anchors = rng.uniform(-1, 1, (2, 3)), rng.uniform(-0.5, 0.5, (2, 2))
+    expected = np.stack([compose(q[:, :3], swung(offsets[k], anchors[k], q[:, 3 + k])) for k in range(2)], axis=1)
+    assert np.array_equal(placed_bases(q, offsets, anchors), expected)
 
 
 def test_refinement_plans_pairs_a_rigid_formation_cannot_carry(tmp_path):

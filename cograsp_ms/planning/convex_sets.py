@@ -8,6 +8,7 @@ for a cheap reject before the separating-axis test.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from shapely.geometry import Polygon
@@ -40,7 +41,7 @@ class ConvexSet:
         radii = np.array([np.linalg.norm(r - c, axis=1).max() for r, c in zip(rings, centres)])
         return cls(verts, counts, centres, radii)
 
-    @property
+    @cached_property
     def radius(self) -> float:
         """Radius of a circle about the origin enclosing every piece (for a moving body)."""
         return float(np.max(np.linalg.norm(self.centres, axis=1) + self.radii)) if len(self.radii) else 0.0

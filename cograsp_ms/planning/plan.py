@@ -13,7 +13,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from cograsp_ms.planning.bezier import BezierPath
-from cograsp_ms.planning.formation import compose, swung
+from cograsp_ms.planning.formation import placed_bases
 from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN, Check, check_samples
 from cograsp_ms.scenario import Scenario
 
@@ -61,9 +61,7 @@ class Plan:
 
     def placed(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Object frames (N, 3) and base poses (N, 2, 3) of configurations q (N, 5)."""
-        obj = q[:, :3]
-        bases = [compose(obj, swung(self.offsets[k], self.grasp_local[k], q[:, 3 + k])) for k in range(2)]
-        return obj, np.stack(bases, axis=1)
+        return q[:, :3], placed_bases(q, self.offsets, self.grasp_local)
 
     def verify(self, scenario: Scenario) -> Check:
         """Independent dense check (shapely) with the clearance measured."""

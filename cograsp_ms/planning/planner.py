@@ -373,8 +373,7 @@ class TransportPlanner:
         gap this lattice cannot resolve (and is there a finer one to try)?"""
         if self.config.fallback_refine <= 1:
             return False
-        footprint = robot_model.footprint_polygon(self.candidates[i].base_pose)
-        return footprint.distance(self._base_obstacles) < self.lattice.step
+        return self._footprints[i].distance(self._base_obstacles) < self.lattice.step
 
     @cached_property
     def _narrow(self) -> bool:
@@ -391,6 +390,11 @@ class TransportPlanner:
     def _object_reaches_goal(self) -> bool:
         cell = self._start_cell((), [self._stack(None, False)])
         return cell is not None and len(self._search(None, None, False, _RIGID, cell)) > 0
+
+    @cached_property
+    def _footprints(self) -> list:
+        """Each candidate's base footprint at the grasp (polygons)."""
+        return [robot_model.footprint_polygon(c.base_pose) for c in self.candidates]
 
     @cached_property
     def _base_obstacles(self):
@@ -415,7 +419,7 @@ class TransportPlanner:
         ci, cj = self.candidates[i], self.candidates[j]
         if i == j or ci.handle == cj.handle:
             return Reason.SAME_HANDLE
-        if robot_model.footprint_polygon(ci.base_pose).intersects(robot_model.footprint_polygon(cj.base_pose)):
+        if self._footprints[i].intersects(self._footprints[j]):
             return Reason.BASES_OVERLAP
         if not can_hold(self.scenario.obj, ci.handle, cj.handle):
             return Reason.GRASPS_CANNOT_HOLD
