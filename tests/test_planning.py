@@ -17,7 +17,8 @@ from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
 from cograsp_ms.planning.cspace import FormationSpace
-from cograsp_ms.planning.formation import compose, placed_bases, swung
+from cograsp_ms.planning.formation import compose, swung
+from cograsp_ms.planning.plan import placed_bases
 from cograsp_ms.planning.planner import FAST, PlannerConfig, TransportPlanner
 from cograsp_ms.planning.timing import CarryLimits, FormationGeometricPath
 from cograsp_ms.planning.trajectory import timed

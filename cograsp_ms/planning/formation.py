@@ -4,7 +4,6 @@ grasped handle by an angle beta (formation flexibility)."""
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 
@@ -42,27 +41,3 @@ def transform_points(frames: np.ndarray, points: np.ndarray) -> np.ndarray:
     x = frames[:, 0, None] + c * points[None, :, 0] - s * points[None, :, 1]
     y = frames[:, 1, None] + s * points[None, :, 0] + c * points[None, :, 1]
     return np.stack([x, y], axis=-1)
-
-
-@numba.njit(cache=True)
-def _placed(q, offsets, anchors, out):
-    for n in range(q.shape[0]):
-        fc, fs = np.cos(q[n, 2]), np.sin(q[n, 2])
-        for k in range(2):
-            beta = q[n, 3 + k]
-            dx, dy = offsets[k, 0] - anchors[k, 0], offsets[k, 1] - anchors[k, 1]
-            c, s = np.cos(beta), np.sin(beta)
-            x, y = anchors[k, 0] + c * dx - s * dy, anchors[k, 1] + s * dx + c * dy
-            out[n, k, 0] = q[n, 0] + fc * x - fs * y
-            out[n, k, 1] = q[n, 1] + fs * x + fc * y
-            out[n, k, 2] = q[n, 2] + (offsets[k, 2] + beta)
-
-
-def placed_bases(q: np.ndarray, offsets: np.ndarray, anchors: np.ndarray) -> np.ndarray:
-    """World poses (N, 2, 3) of both bases for configurations q (N, 5) (object x, y, yaw,
-    swing of each base): `compose` of each object frame with the base's offset `swung`
-    about its handle, computed in one pass (the dense check places thousands per plan)."""
-    q = np.ascontiguousarray(q, dtype=float).reshape(-1, 5)
-    out = np.empty((len(q), 2, 3))
-    _placed(q, np.ascontiguousarray(offsets, dtype=float), np.ascontiguousarray(anchors, dtype=float), out)
-    return out

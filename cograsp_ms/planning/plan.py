@@ -10,12 +10,37 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+import numba
 import numpy as np
 
 from cograsp_ms.planning.bezier import BezierPath
-from cograsp_ms.planning.formation import placed_bases
 from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN, Check, check_samples
 from cograsp_ms.scenario import Scenario
+
+
+@numba.njit(cache=True)
+def _placed(q, offsets, anchors, out):
+    for n in range(q.shape[0]):
+        fc, fs = np.cos(q[n, 2]), np.sin(q[n, 2])
+        for k in range(2):
+            beta = q[n, 3 + k]
+            dx, dy = offsets[k, 0] - anchors[k, 0], offsets[k, 1] - anchors[k, 1]
+            c, s = np.cos(beta), np.sin(beta)
+            x, y = anchors[k, 0] + c * dx - s * dy, anchors[k, 1] + s * dx + c * dy
+            out[n, k, 0] = q[n, 0] + fc * x - fs * y
+            out[n, k, 1] = q[n, 1] + fs * x + fc * y
+            out[n, k, 2] = q[n, 2] + (offsets[k, 2] + beta)
+
+
+def placed_bases(q: np.ndarray, offsets: np.ndarray, anchors: np.ndarray) -> np.ndarray:
+    """World poses (N, 2, 3) of both bases for configurations q (N, 5) (object x, y, yaw,
+    swing of each base): formation.py's `compose` of each object frame with the base's
+    offset `swung` about its handle, in one compiled pass (the dense check places thousands
+    per plan; formation.py stays free of numba, the scenario imports it)."""
+    q = np.ascontiguousarray(q, dtype=float).reshape(-1, 5)
+    out = np.empty((len(q), 2, 3))
+    _placed(q, np.ascontiguousarray(offsets, dtype=float), np.ascontiguousarray(anchors, dtype=float), out)
+    return out
 
 
 @dataclass
