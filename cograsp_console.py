@@ -2,11 +2,14 @@
 before any of it (importing the package loads gymnasium and numpy, about 1 s), and it
 handles Ctrl-C itself: raised inside an import, a KeyboardInterrupt need not reach the
 CLI's own handling, as libraries turn it into an ImportError (numpy's compiled core) or
-swallow it (trimesh's `except BaseException` around its optional imports)."""
+swallow it (trimesh's `except BaseException` around its optional imports), and so does a
+ctypes callback (numba's compiler calls back into llvmlite while it compiles a kernel: the
+exception is printed and ignored, and the run went on)."""
 
 import os
 import signal
 import sys
+import threading
 
 
 def _interrupted() -> str:
@@ -17,12 +20,17 @@ def _interrupted() -> str:
 
 def _on_ctrl_c(signum, frame) -> None:
     """Inside an import, exit at once: no output is being written there (a temporary file
-    that was is removed by the next run). Elsewhere a KeyboardInterrupt, so the work's
-    cleanups run and `cli.main` reports it."""
+    that was is removed by the next run). Inside llvmlite (possibly a ctypes callback, where
+    a raised exception is lost), deliver the signal again a moment later. Elsewhere a
+    KeyboardInterrupt, so the work's cleanups run and `cli.main` reports it."""
     while frame is not None:
-        if frame.f_code.co_filename.startswith("<frozen importlib"):
+        name = frame.f_code.co_filename
+        if name.startswith("<frozen importlib"):
             os.write(2, f"{_interrupted()}\n".encode())
             os._exit(130)
+        if f"{os.sep}llvmlite{os.sep}" in name:
+            threading.Timer(0.1, os.kill, (os.getpid(), signal.SIGINT)).start()
+            return
         frame = frame.f_back
     raise KeyboardInterrupt
 
