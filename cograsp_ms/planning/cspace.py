@@ -121,9 +121,29 @@ SHARED_MASK_BYTES = 1 << 30
 """Memory the base masks of all shared spaces of a process may take, packed 8 to a byte
 (a training scene's mask packs to 0.2 MB, a fallback lattice's to about 1.5 MB); the least
 recently used go first."""
-_shared_spaces: OrderedDict = OrderedDict()
-_shared_masks: OrderedDict = OrderedDict()
-_shared_mask_bytes = [0]
+
+
+class _Bounded:
+    """Least-recently-used entries within a budget of `size(value)` summed."""
+
+    def __init__(self, budget: int, size=lambda value: 1):
+        self.budget, self.size, self.items, self.used = budget, size, OrderedDict(), 0
+
+    def get(self, key):
+        value = self.items.pop(key, None)
+        if value is not None:
+            self.items[key] = value
+        return value
+
+    def put(self, key, value) -> None:
+        self.items[key] = value
+        self.used += self.size(value)
+        while self.used > self.budget and len(self.items) > 1:
+            self.used -= self.size(self.items.popitem(last=False)[1])
+
+
+_shared_spaces = _Bounded(SHARED_SPACES)
+_shared_masks = _Bounded(SHARED_MASK_BYTES, lambda packed: packed.nbytes)
 
 
 def refined(coarse: np.ndarray, shape: tuple[int, int, int], factor: int) -> np.ndarray:
@@ -183,13 +203,11 @@ class FormationSpace:
         memoised across the scenarios that share it."""
         planar = None if window is None else tuple((w.start, w.stop) for w in window)
         key = (scenario.scene, scenario.obj, lattice, object_margin, base_margin, None if coarser is None else coarser.key, planar)
-        space = _shared_spaces.pop(key, None)
+        space = _shared_spaces.get(key)
         if space is None:
             space = cls(scenario, lattice, object_margin, base_margin, coarser, window)
             space.key = key
-        _shared_spaces[key] = space
-        while len(_shared_spaces) > SHARED_SPACES:
-            _shared_spaces.popitem(last=False)
+            _shared_spaces.put(key, space)
         return space
 
     def refined(self, coarse: np.ndarray) -> np.ndarray:
@@ -215,16 +233,11 @@ class FormationSpace:
         if self.key is None:
             return self._base_mask(offset)
         key = (self.key, offset)
-        packed = _shared_masks.pop(key, None)
-        if packed is None:
-            mask = self._base_mask(offset)
-            packed = np.packbits(mask, axis=None)
-            _shared_mask_bytes[0] += packed.nbytes
-        else:
-            mask = np.unpackbits(packed, count=math.prod(self.lattice.shape)).reshape(self.lattice.shape)
-        _shared_masks[key] = packed
-        while _shared_mask_bytes[0] > SHARED_MASK_BYTES and len(_shared_masks) > 1:
-            _shared_mask_bytes[0] -= _shared_masks.popitem(last=False)[1].nbytes
+        packed = _shared_masks.get(key)
+        if packed is not None:
+            return np.unpackbits(packed, count=math.prod(self.lattice.shape)).reshape(self.lattice.shape)
+        mask = self._base_mask(offset)
+        _shared_masks.put(key, np.packbits(mask, axis=None))
         return mask
 
     def _base_mask(self, offset: tuple[float, float, float]) -> np.ndarray:
