@@ -148,7 +148,8 @@ def test_labels_symmetric_deterministic_and_zero_on_same_handle():
 def test_masks_shared_across_scenarios_are_those_a_fresh_space_builds():
     """Base masks are memoised per scene and object (and fallback window) across scenarios:
     a candidate offset seen again at another yaw (up to floating-point noise) gets the
-    memoised mask, the one a space of its own builds, on the lattice and on a fallback window."""
+    memoised mask, the one a space of its own builds, on the lattice and on a fallback window;
+    each lies within the object's mask, as the search assumes."""
     first, second = Scenario.load("eval", "t_panel", 2, 6), Scenario.load("eval", "t_panel", 2, 8)
     a, b = TransportPlanner(first, grasp_candidates(first)), TransportPlanner(second, grasp_candidates(second))
     assert a.space is b.space and a.fine_start.space is b.fine_start.space
@@ -160,6 +161,9 @@ def test_masks_shared_across_scenarios_are_those_a_fresh_space_builds():
     window = FormationSpace(second, b.fine_start.lattice, b.space.object_margin, b.space.base_margin, coarse, b.fine_start.window)
     assert np.array_equal(b.fine_start.mask(j), memoised) and np.array_equal(memoised, window.base_mask(b.offsets[j]))
     assert np.array_equal(b.mask(j), coarse.base_mask(b.offsets[j]))
+    # the search tests only the bases' masks: each must lie within the object's own
+    for planner, k in ((b, j), (b.fine_start, j)):
+        assert not (planner.mask(k) & ~planner.space.object_free.astype(bool)).any()
 
 
 def test_placed_bases_is_compose_of_swung_offsets():

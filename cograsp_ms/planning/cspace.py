@@ -123,6 +123,11 @@ SHARED_MASK_BYTES = 1 << 30
 recently used go first."""
 
 
+SHARED_DERIVED_BYTES = 1 << 28
+"""Memory the fields derived from shared masks (the search heuristics: a planar one per
+candidate, 60 kB on a training lattice) may take in a process."""
+
+
 class _Bounded:
     """Least-recently-used entries within a budget of `size(value)` summed."""
 
@@ -144,6 +149,12 @@ class _Bounded:
 
 _shared_spaces = _Bounded(SHARED_SPACES)
 _shared_masks = _Bounded(SHARED_MASK_BYTES, lambda packed: packed.nbytes)
+_shared_derived = _Bounded(SHARED_DERIVED_BYTES, lambda value: value.nbytes)
+
+
+def offset_key(offset) -> tuple[float, float, float]:
+    """A base offset rounded to OFFSET_DECIMALS: what the masks of an offset are keyed by."""
+    return tuple(round(float(v), OFFSET_DECIMALS) for v in offset)
 
 
 def refined(coarse: np.ndarray, shape: tuple[int, int, int], factor: int) -> np.ndarray:
@@ -229,7 +240,7 @@ class FormationSpace:
     def base_mask(self, offset) -> np.ndarray:
         """Mask of object poses at which a base attached at `offset` = (x, y, yaw) in the
         object frame is clear (and the object too)."""
-        offset = tuple(round(float(v), OFFSET_DECIMALS) for v in offset)
+        offset = offset_key(offset)
         if self.key is None:
             return self._base_mask(offset)
         key = (self.key, offset)
@@ -239,6 +250,18 @@ class FormationSpace:
         mask = self._base_mask(offset)
         _shared_masks.put(key, np.packbits(mask, axis=None))
         return mask
+
+    def derived(self, key, compute) -> np.ndarray:
+        """`compute()`, an array derived from this space's masks (a heuristic field), named by
+        `key` (what it depends on beyond the space): on a shared space memoised with the
+        masks, so the scenarios of a scene and object compute it once."""
+        if self.key is None:
+            return compute()
+        value = _shared_derived.get((self.key, key))
+        if value is None:
+            value = compute()
+            _shared_derived.put((self.key, key), value)
+        return value
 
     def _base_mask(self, offset: tuple[float, float, float]) -> np.ndarray:
         lat, obs, f = self.lattice, self.base_obstacles, self.base_field

@@ -70,12 +70,12 @@ from cograsp_ms import robot_model
 from cograsp_ms.candidates import Candidate
 from cograsp_ms.planning.bezier import through_waypoints
 from cograsp_ms.planning.collision import collides, first_collision, first_outside
-from cograsp_ms.planning.cspace import FormationSpace
+from cograsp_ms.planning.cspace import FormationSpace, offset_key
 from cograsp_ms.planning.formation import compose, relative_pose, swung, transform_points
 from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.regions import grow_boxes
-from cograsp_ms.planning.search import Workspace, astar, cost_to_go, decode
+from cograsp_ms.planning.search import GREED, Workspace, astar, cost_to_go, decode
 from cograsp_ms.planning.statics import can_hold
 from cograsp_ms.planning.swing import compatible_modes, usable_modes
 from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN
@@ -249,7 +249,11 @@ class TransportPlanner:
         cells where candidate i's stack (the object's for None) is free at some yaw and mode."""
         key = (i, flexible and i is not None, coarse)
         if key not in self._heuristics:
-            self._heuristics[key] = self._cost_to_go(self._stack(i, flexible, coarse).any(axis=(0, 1))[None], coarse)[0]
+            # named by what the stack depends on: the base's offset, and its handle and swing angles where it swings
+            swing = (tuple(self.grasp_local[i]), tuple(self.betas)) if flexible and i is not None else None
+            what = ("plane",) if i is None else ("plane", offset_key(self.offsets[i]), swing)
+            field = self._cost_to_go(what, lambda: self._stack(i, flexible, coarse).any(axis=(0, 1))[None], coarse)
+            self._heuristics[key] = field[0]
         return self._heuristics[key]
 
     def _cell_heuristic(self, coarse: bool) -> np.ndarray:
@@ -261,13 +265,17 @@ class TransportPlanner:
             if self.parent is not None:
                 self._heuristics[key] = np.broadcast_to(self._plane_heuristic(None, False, coarse), free.shape)
             else:
-                self._heuristics[key] = self._cost_to_go(free, coarse)
+                self._heuristics[key] = self._cost_to_go(("cells",), lambda: free, coarse)
         return self._heuristics[key]
 
-    def _cost_to_go(self, mask: np.ndarray, coarse: bool) -> np.ndarray:
-        lat, goal, k = self.lattice, self.scenario.goal, 2 if coarse else 1
-        shift, radius = (lat.step / 2, self.config.goal_radius + lat.step * math.sqrt(2) / 2) if coarse else (0.0, self.config.goal_radius)
-        return cost_to_go(mask, goal[0], goal[1], radius, lat.x0 + shift, lat.y0 + shift, k * lat.step, k * lat.yaw_step, self.config.yaw_radius)
+    def _cost_to_go(self, what: tuple, mask, coarse: bool) -> np.ndarray:
+        """search.cost_to_go through the cells of `mask()`, a mask of this planner's space
+        named by `what`; memoised with the space (FormationSpace.derived) for this goal."""
+        lat, goal, c, k = self.lattice, self.scenario.goal, self.config, 2 if coarse else 1
+        shift, radius = (lat.step / 2, c.goal_radius + lat.step * math.sqrt(2) / 2) if coarse else (0.0, c.goal_radius)
+        key = (*what, coarse, tuple(goal), c.goal_radius, c.yaw_radius)
+        return self.space.derived(key, lambda: cost_to_go(mask(), goal[0], goal[1], radius, lat.x0 + shift, lat.y0 + shift, k * lat.step,
+                                                          k * lat.yaw_step, c.yaw_radius))  # fmt: skip
 
     def _start_layer(self, stack: np.ndarray) -> int:
         """The unswung layer of a mask stack: every search starts there."""
@@ -319,20 +327,21 @@ class TransportPlanner:
                 return cell
         return None
 
-    def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False, stack_b=None) -> np.ndarray:
+    def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False, stack_b=None,
+                any_path: bool = False) -> np.ndarray:  # fmt: skip
         """A* states from `cell` with both bases unswung, for candidates a and b (None: the
-        object alone) on the lattice or its 2x pooling; `stack_b` replaces b's masks."""
+        object alone) on the lattice or its 2x pooling; `stack_b` replaces b's masks. With
+        `any_path` only whether there is a path matters, not its cost (search.GREED)."""
         lat, k = self.lattice, 2 if coarse else 1
-        free = self._stack(None, False, coarse)[0]
         stack_a = self._stack(a, flexible, coarse)
         stack_b = self._stack(b, flexible, coarse) if stack_b is None else stack_b
-        start = [min(c // k, n - 1) for c, n in zip(cell, free.shape)]
+        start = [min(c // k, n - 1) for c, n in zip(cell, stack_a.shape[1:])]
         start += [self._start_layer(stack_a), self._start_layer(stack_b)]
         h_plane = np.maximum(self._plane_heuristic(a, flexible, coarse), self._plane_heuristic(b, flexible, coarse))
-        epoch = self._workspace.next(len(stack_a) * len(stack_b) * free.size)
+        epoch = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size)
         w = self._workspace
-        return astar(free, stack_a, stack_b, allowed, self.swing_costs, self.swing_costs, np.array(start), self._cell_heuristic(coarse),
-                     h_plane, k * lat.step, k * lat.yaw_step, self.config.yaw_radius, w.g, w.move, w.stamp, epoch)  # fmt: skip
+        return astar(stack_a, stack_b, allowed, self.swing_costs, self.swing_costs, np.array(start), self._cell_heuristic(coarse),
+                     h_plane, k * lat.step, k * lat.yaw_step, self.config.yaw_radius, GREED if any_path else 1.0, w.g, w.move, w.stamp, epoch)  # fmt: skip
 
     def single_feasible(self, i: int) -> bool:
         """Can candidate i's base, attached alone to the object (swinging if it must), carry
@@ -352,7 +361,7 @@ class TransportPlanner:
         for flexible in kinds if self.config.fallback_refine > 1 else kinds[-1:]:
             cell = self._start_cell((i,), [self._stack(None, False), self._stack(i, flexible)])
             allowed = np.ones((len(self._stack(i, flexible)), 1), dtype=np.uint8)
-            if cell is not None and all(len(self._search(i, None, flexible, allowed, cell, coarse)) > 0 for coarse in (True, False)):
+            if cell is not None and all(len(self._search(i, None, flexible, allowed, cell, coarse, any_path=True)) > 0 for coarse in (True, False)):
                 if flexible:
                     self._swings_alone.add(i)
                 return True
@@ -383,18 +392,25 @@ class TransportPlanner:
         if self.config.fallback_refine <= 1:
             return False
         roomy = ndimage.binary_erosion(self.space.object_free, np.ones((1, 3, 3), dtype=bool)).astype(np.uint8)
-        to_go = self._cost_to_go(roomy, coarse=False)
+        to_go = self._cost_to_go(("roomy",), lambda: roomy, coarse=False)
         return not any(roomy[cell] and np.isfinite(to_go[cell]) for cell in self._start_corners)
 
     @cached_property
     def _object_reaches_goal(self) -> bool:
         cell = self._start_cell((), [self._stack(None, False)])
-        return cell is not None and len(self._search(None, None, False, _RIGID, cell)) > 0
+        return cell is not None and len(self._search(None, None, False, _RIGID, cell, any_path=True)) > 0
 
     @cached_property
     def _footprints(self) -> list:
         """Each candidate's base footprint at the grasp (polygons)."""
         return [robot_model.footprint_polygon(c.base_pose) for c in self.candidates]
+
+    @cached_property
+    def _holds(self) -> np.ndarray:
+        """(H, H) bool: the handle pairs whose two friction grasps can hold the object
+        (statics.py; the diagonal is never asked)."""
+        obj, n = self.scenario.obj, len(self.scenario.obj.handles)
+        return np.array([[a != b and can_hold(obj, a, b) for b in range(n)] for a in range(n)])
 
     @cached_property
     def _base_obstacles(self):
@@ -421,7 +437,7 @@ class TransportPlanner:
             return Reason.SAME_HANDLE
         if self._footprints[i].intersects(self._footprints[j]):
             return Reason.BASES_OVERLAP
-        if not can_hold(self.scenario.obj, ci.handle, cj.handle):
+        if not self._holds[ci.handle, cj.handle]:
             return Reason.GRASPS_CANNOT_HOLD
         if self.config.prune_singles and not (self.single_feasible(i) and self.single_feasible(j)):
             return Reason.SINGLE_ROBOT_BLOCKED
@@ -462,7 +478,7 @@ class TransportPlanner:
         cell = self._start_cell((i, j), [free[None], stack_a, stack_b])
         if cell is None:
             return None, Reason.NO_PATH
-        if len(self._search(i, j, flexible, allowed, cell, coarse=True)) == 0:
+        if len(self._search(i, j, flexible, allowed, cell, coarse=True, any_path=True)) == 0:
             return None, Reason.NO_PATH
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):

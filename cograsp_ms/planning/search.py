@@ -36,6 +36,11 @@ _START = 255
 _TIE = 1e-6
 """Among states of (nearly) equal f, the one nearer the goal is expanded first: many
 orders of the same moves cost the same, and the search need not try them all."""
+GREED = 4.0
+"""Weight on the heuristic for a search that only asks whether a path exists (a single
+robot's, the coarse pre-check's): it still exhausts the reachable states before it says
+no (states the exact relaxation cannot get to the goal are the only ones pruned), but
+heads for the goal instead of proving each state's cheapest cost first."""
 
 
 class Workspace:
@@ -151,19 +156,20 @@ def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_ra
 
 
 @numba.njit(cache=True)
-def astar(free, modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, step, yaw_step, yaw_radius, g, move, stamp, epoch):
+def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, step, yaw_step, yaw_radius, greed, g, move, stamp, epoch):
     """Flat state indices of a path from `start` (t, iy, ix, mode_a, mode_b) to a goal
-    cell, or an empty array. `free` (T, Y, X) is the object's mask,
-    `modes_a`/`modes_b` (K, T, Y, X) the robots' per-mode masks, `allowed` (Ka, Kb) the
+    cell, or an empty array. `modes_a`/`modes_b` (K, T, Y, X) are the robots' per-mode
+    masks, each within the object's own (cspace.py builds every base mask from the
+    object's; the object alone searches with its mask as both), `allowed` (Ka, Kb) the
     mode pairs that keep the bases apart, `swing_a[m]`/`swing_b[m]` the cost of swinging
     between modes m and m + 1; the heuristic is the larger of `h_cell` (T, Y, X) and
     `h_plane` (Y, X), lower bounds on the cost to go, `h_plane` a planar distance to the
-    goal disc (0 on its cells, which end the search); `g`, `move`, `stamp` and `epoch`
-    come from a Workspace. A state index is
+    goal disc (0 on its cells, which end the search); `greed` weighs the heuristic (1: a
+    cheapest path; GREED: any path); `g`, `move`, `stamp` and `epoch` come from a
+    Workspace. A state index is
     ((mode_a * Kb + mode_b) * T + t) * Y * X + iy * X + ix."""
-    nt, ny, nx = free.shape
+    ka, nt, ny, nx = modes_a.shape
     kb = modes_b.shape[0]
-    ka = modes_a.shape[0]
     plane = ny * nx
     layer = nt * plane
     seen, done = np.uint16(2 * epoch), np.uint16(2 * epoch + 1)
@@ -171,7 +177,7 @@ def astar(free, modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_pl
     vals = np.empty(1 << 16, dtype=np.int64)
     empty = np.empty(0, dtype=np.int64)
     t0, y0i, x0i, a0, b0 = start
-    if not (free[t0, y0i, x0i] and modes_a[a0, t0, y0i, x0i] and modes_b[b0, t0, y0i, x0i] and allowed[a0, b0]):
+    if not (modes_a[a0, t0, y0i, x0i] and modes_b[b0, t0, y0i, x0i] and allowed[a0, b0]):
         return empty
     h0 = max(h_cell[t0, y0i, x0i], h_plane[y0i, x0i])
     if not np.isfinite(h0):
@@ -179,6 +185,7 @@ def astar(free, modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_pl
     s = ((a0 * kb + b0) * nt + t0) * plane + y0i * nx + x0i
     g[s], move[s], stamp[s] = 0.0, _START, seen
     size = _push(keys, vals, 0, h0, s)
+    weight = greed * (1.0 + _TIE)
     diagonal = step * 1.41421356
     costs = np.array([step, step, step, step, diagonal, diagonal, diagonal, diagonal,
                       yaw_radius * yaw_step, yaw_radius * yaw_step, 0.0, 0.0, 0.0, 0.0])  # fmt: skip
@@ -199,10 +206,11 @@ def astar(free, modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_pl
             if jx < 0 or jy < 0 or jx >= nx or jy >= ny or ja < 0 or jb < 0 or ja >= ka or jb >= kb:
                 continue
             nxt = ((ja * kb + jb) * nt + jt) * plane + jy * nx + jx
-            h = max(h_cell[jt, jy, jx], h_plane[jy, jx])
-            if stamp[nxt] == done or not np.isfinite(h):
+            # cheapest test first: the state's stamp, then the masks, then the heuristic
+            if stamp[nxt] == done or not (modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
                 continue
-            if not (free[jt, jy, jx] and modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
+            h = max(h_cell[jt, jy, jx], h_plane[jy, jx])
+            if not np.isfinite(h):
                 continue
             cost = costs[k]
             if _DA[k] != 0:
@@ -214,7 +222,7 @@ def astar(free, modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_pl
                 g[nxt], move[nxt], stamp[nxt] = cand, k, seen
                 if size >= keys.shape[0]:
                     keys, vals = _grown(keys, vals)
-                size = _push(keys, vals, size, cand + h * (1.0 + _TIE), nxt)
+                size = _push(keys, vals, size, cand + h * weight, nxt)
     return empty
 
 
