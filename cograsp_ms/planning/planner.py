@@ -25,7 +25,8 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    is (optimistic, so "no coarse path" proves "no fine path" and ends most infeasible
    pairs at an eighth of the cost), then on the fine lattice. Its heuristic is the exact
    cost-to-go of relaxations computed once (the object alone; each base alone in the
-   plane), so it heads for the door instead of flooding the room (search.py). The search
+   plane), so it heads for the door instead of flooding the room (search.py); searches
+   whose path is never used (single robots, the coarse pre-check) weigh it by GREED. The search
    leaves the exact start pose for the nearest lattice cell that the object and both
    bases reach in a straight, dense-checked move (bases start 2 cm from their table).
 4. Convex regions seeded automatically along the path (regions.py): free axis-aligned
