@@ -248,10 +248,11 @@ class TransportPlanner:
     def _plane_heuristic(self, i: int | None, flexible: bool, coarse: bool) -> np.ndarray:
         """(Y, X) relaxed cost-to-go (search.py): the planar distance to the goal through the
         cells where candidate i's stack (the object's for None) is free at some yaw and mode."""
-        key = (i, flexible and i is not None, coarse)
+        flexible = flexible and i is not None
+        key = (i, flexible, coarse)
         if key not in self._heuristics:
             # named by what the stack depends on: the base's offset, and its handle and swing angles where it swings
-            swing = (tuple(self.grasp_local[i]), tuple(self.betas)) if flexible and i is not None else None
+            swing = (tuple(self.grasp_local[i]), tuple(self.betas)) if flexible else None
             what = ("plane",) if i is None else ("plane", offset_key(self.offsets[i]), swing)
             field = self._cost_to_go(what, lambda: self._stack(i, flexible, coarse).any(axis=(0, 1))[None], coarse)
             self._heuristics[key] = field[0]
@@ -392,7 +393,8 @@ class TransportPlanner:
         Then a candidate's failure alone may come from this lattice's coarseness."""
         if self.config.fallback_refine <= 1:
             return False
-        roomy = ndimage.binary_erosion(self.space.object_free, np.ones((1, 3, 3), dtype=bool)).astype(np.uint8)
+        free = self.space.object_free
+        roomy = self.space.derived(("eroded",), lambda: ndimage.binary_erosion(free, np.ones((1, 3, 3), dtype=bool)).astype(np.uint8))
         to_go = self._cost_to_go(("roomy",), lambda: roomy, coarse=False)
         return not any(roomy[cell] and np.isfinite(to_go[cell]) for cell in self._start_corners)
 

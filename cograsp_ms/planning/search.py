@@ -17,9 +17,9 @@ follow the walls and doors instead of the straight line (a search that must leav
 room through a door no longer floods the room first, nor one that must turn the object
 to pass it), and a start they cannot reach ends the search at
 once. A search that only asks whether a path exists weighs the heuristic by GREED: the
-answer is the same (the search is complete), found sooner. The search's arrays live in a `Workspace` reused across searches: stamps mark the
-states a search has touched, so nothing of the size of the state space is cleared or
-allocated per search.
+answer is the same (the search is complete), found sooner. The search's arrays live in a
+`Workspace` reused across searches: stamps mark the states a search has touched, so
+nothing of the size of the state space is cleared or allocated per search.
 """
 
 from __future__ import annotations
