@@ -295,6 +295,13 @@ def test_same_seed_same_weights_and_resume_after_interruption(tmp_path):
     assert same_weights(weights(tmp_path / "a" / "last.pt"), weights(tmp_path / "c" / "last.pt"))
     assert same_weights(weights(tmp_path / "a" / "model.pt"), weights(tmp_path / "c" / "model.pt"))
 
+    fit(scenarios[:3], scenarios[3:], tmp_path / "e", CEConfig(**TINY, epochs=2, lr=1e-2, seed=7), SHA)
+    assert fit(scenarios[:3], scenarios[3:], tmp_path / "e", config, SHA)["epochs"] == 3  # a finished run, extended
+    assert same_weights(weights(tmp_path / "a" / "last.pt"), weights(tmp_path / "e" / "last.pt"))
+    assert same_weights(weights(tmp_path / "a" / "model.pt"), weights(tmp_path / "e" / "model.pt"))
+    with pytest.raises(CheckpointError, match="3 epochs already"):
+        fit(scenarios[:3], scenarios[3:], tmp_path / "e", CEConfig(**TINY, epochs=2, lr=1e-2, seed=7), SHA)
+
     fit(scenarios[:3], scenarios[3:], tmp_path / "d", CEConfig(**TINY, epochs=1, lr=1e-2, seed=8), SHA)
     assert not same_weights(weights(tmp_path / "a" / "model.pt"), weights(tmp_path / "d" / "model.pt"))
     with pytest.raises(CheckpointError, match="another configuration"):

@@ -15,7 +15,8 @@ and thread count (set for the run, recorded in the config) a run gives the same 
 
 Outputs in out_dir: `model.pt` (best by validation loss; when training ends it gains the
 validation F1 threshold and metrics), `last.pt` (every epoch, with optimizer and scheduler
-state: a killed run started again with the same command resumes there), `metrics.csv`,
+state: a killed run started again with the same command resumes there, and a finished
+one given more `epochs` continues), `metrics.csv`,
 `curves.png` and `run.json` (configuration, dataset hash, split, metrics, provenance).
 """
 
@@ -24,6 +25,7 @@ from __future__ import annotations
 import csv
 import io
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -86,9 +88,14 @@ class _Run:
         self.features = self._cached_features()
 
     def _restore(self, payload: dict) -> None:
-        if payload["config"] != self.config or payload["data_sha256"] != self.data_sha256:
-            what = "configuration" if payload["config"] != self.config else "dataset"
+        """Continue the run in out_dir; `epochs` alone may grow (no schedule depends on it, so
+        extending a finished run gives the weights of one that asked for more from the start)."""
+        same_run = replace(payload["config"], epochs=self.config.epochs) == self.config
+        if not same_run or payload["data_sha256"] != self.data_sha256:
+            what = "configuration" if not same_run else "dataset"
             raise CheckpointError(f"{self.last}: a run with another {what}; use another output folder or remove it")
+        if len(payload["history"]) > self.config.epochs:
+            raise CheckpointError(f"{self.last}: the run has {len(payload['history'])} epochs already; --epochs must be at least that")
         self.model.load_state_dict(payload["model"])
         self.optimizer.load_state_dict(payload["optimizer"])
         self.scheduler.load_state_dict(payload["scheduler"])
