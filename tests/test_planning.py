@@ -350,3 +350,20 @@ def test_dense_check_keeps_the_configured_clearances():
         if checked == 3:
             break
     assert checked == 3
+
+
+def test_compiled_bezier_points_are_the_bernstein_form_bit_for_bit():
+    """Labels depend on the dense check's samples to the last bit (a dataset's content hash
+    must not move when the evaluation is compiled), so compare exactly, not approximately."""
+    from cograsp_ms.planning.bezier import BezierPath
+
+    rng = np.random.default_rng(0)
+    for segments in (1, 2, 7, 30):
+        control = rng.normal(size=(segments, 4, 5)) * 3
+        s = np.concatenate([rng.uniform(-0.5, segments + 0.5, 500), np.arange(segments + 1)])
+        k = np.minimum(np.clip(s, 0, segments).astype(int), segments - 1)
+        u = (np.clip(s, 0, segments) - k)[:, None]
+        c = control[k]
+        textbook = ((1 - u) ** 3) * c[:, 0] + 3 * ((1 - u) ** 2) * u * c[:, 1] + 3 * (1 - u) * u**2 * c[:, 2] + u**3 * c[:, 3]
+        assert np.array_equal(BezierPath(control)(s), textbook)
+        assert BezierPath(control)(s.reshape(-1, 1)).shape == (len(s), 1, 5)

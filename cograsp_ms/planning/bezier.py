@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 _BERNSTEIN_D = np.array([[-3, 3, 0, 0], [0, -3, 3, 0], [0, 0, -3, 3]], dtype=float)
@@ -24,11 +25,11 @@ class BezierPath:
 
     def __call__(self, s: np.ndarray) -> np.ndarray:
         """Points at path parameters s in [0, segments] (segment k covers [k, k + 1])."""
-        s = np.clip(np.asarray(s, dtype=float), 0, self.segments)
-        k = np.minimum(s.astype(int), self.segments - 1)
-        u = (s - k)[..., None]
-        c = self.control[k]
-        return ((1 - u) ** 3) * c[..., 0, :] + 3 * ((1 - u) ** 2) * u * c[..., 1, :] + 3 * (1 - u) * u**2 * c[..., 2, :] + u**3 * c[..., 3, :]
+        s = np.asarray(s, dtype=float)
+        flat = np.ascontiguousarray(s.reshape(-1))
+        out = np.empty((len(flat), self.control.shape[2]))
+        _points(np.ascontiguousarray(self.control, dtype=float), flat, out)
+        return out.reshape(*s.shape, self.control.shape[2])
 
     def derivative(self, s: np.ndarray) -> np.ndarray:
         """d/ds at path parameters s."""
@@ -47,6 +48,40 @@ class BezierPath:
         return 6 * ((1 - u) * (c[..., 2, :] - 2 * c[..., 1, :] + c[..., 0, :]) + u * (c[..., 3, :] - 2 * c[..., 2, :] + c[..., 1, :]))
 
 
+@numba.njit(cache=True)
+def _points(control, s, out):
+    """Bernstein form, one sample at a time (the dense check evaluates thousands per plan)."""
+    segments = control.shape[0]
+    for n in range(s.shape[0]):
+        x = min(max(s[n], 0.0), float(segments))
+        k = min(int(x), segments - 1)
+        u = x - k
+        a = 1.0 - u
+        b0, b1, b2, b3 = a**3.0, 3.0 * (a * a) * u, 3.0 * a * (u * u), u**3.0
+        for d in range(control.shape[2]):
+            out[n, d] = b0 * control[k, 0, d] + b1 * control[k, 1, d] + b2 * control[k, 2, d] + b3 * control[k, 3, d]
+
+
+@numba.njit(cache=True)
+def _pull_back(w, tangent, reach, inner, boxes_lo, boxes_hi):
+    """Halve each inner waypoint's reach (up to 12 times, else drop it) until both its
+    control points sit inside their segments' boxes; in place."""
+    for i in inner:
+        for _ in range(12):
+            inside = True
+            for d in range(w.shape[1]):
+                before = w[i, d] - reach[i] * tangent[i, d]
+                after = w[i, d] + reach[i] * tangent[i, d]
+                if not (boxes_lo[i - 1, d] <= before <= boxes_hi[i - 1, d] and boxes_lo[i, d] <= after <= boxes_hi[i, d]):
+                    inside = False
+                    break
+            if inside:
+                break
+            reach[i] /= 2
+        else:
+            reach[i] = 0.0
+
+
 def through_waypoints(waypoints: np.ndarray, boxes_lo: np.ndarray, boxes_hi: np.ndarray, smoothing: float) -> BezierPath:
     """Cubic segments between consecutive waypoints with C1 joints, their inner control
     points pulled back until they lie in the segment's box. `smoothing` in [0, 0.5] sets
@@ -63,17 +98,7 @@ def through_waypoints(waypoints: np.ndarray, boxes_lo: np.ndarray, boxes_hi: np.
         tangent[inner] = direction[turning] / norm[turning, None]
         lengths = np.linalg.norm(np.diff(w, axis=0), axis=1)
         reach[inner] = smoothing * np.minimum(lengths[inner - 1], lengths[inner])
-        # halve (up to 12 times, else drop) until both control points sit inside their boxes
-        settled = np.zeros(len(inner), dtype=bool)
-        for _ in range(12):
-            before = w[inner] - reach[inner, None] * tangent[inner]
-            after = w[inner] + reach[inner, None] * tangent[inner]
-            settled |= (np.all((before >= boxes_lo[inner - 1]) & (before <= boxes_hi[inner - 1]), axis=1)
-                        & np.all((after >= boxes_lo[inner]) & (after <= boxes_hi[inner]), axis=1))  # fmt: skip
-            if settled.all():
-                break
-            reach[inner[~settled]] /= 2
-        reach[inner[~settled]] = 0.0
+        _pull_back(w, tangent, reach, inner, np.asarray(boxes_lo, dtype=float), np.asarray(boxes_hi, dtype=float))
     control = np.empty((m, 4, w.shape[1]))
     control[:, 0] = w[:-1]
     control[:, 3] = w[1:]

@@ -32,6 +32,37 @@ def _placed(q, offsets, anchors, out):
             out[n, k, 2] = q[n, 2] + (offsets[k, 2] + beta)
 
 
+@numba.njit(cache=True)
+def _samples(control, offsets, grasp_local, max_step, max_turn):
+    """Plan.sample: each segment gets enough evenly spaced parameters that the bounds on its
+    derivative (3 x its control-point differences) keep every centre within max_step and
+    every yaw within max_turn between samples, 5 % to spare; the path's end last."""
+    arms = np.empty(2)
+    radius = -np.inf
+    for k in range(2):
+        dx, dy = offsets[k, 0] - grasp_local[k, 0], offsets[k, 1] - grasp_local[k, 1]
+        arms[k] = np.sqrt(dx * dx + dy * dy)
+        radius = max(radius, np.sqrt(grasp_local[k, 0] * grasp_local[k, 0] + grasp_local[k, 1] * grasp_local[k, 1]) + arms[k])
+    segments = control.shape[0]
+    n = np.empty(segments, dtype=np.int64)
+    for s in range(segments):
+        speed, turn = -np.inf, -np.inf
+        for j in range(3):
+            a, b = control[s, j], control[s, j + 1]
+            d0, d1, d2, d3, d4 = abs(b[0] - a[0]), abs(b[1] - a[1]), abs(b[2] - a[2]), abs(b[3] - a[3]), abs(b[4] - a[4])
+            speed = max(speed, np.sqrt(d0 * d0 + d1 * d1) + radius * d2 + max(d3 * arms[0], d4 * arms[1]))
+            turn = max(turn, d2 + max(d3, d4))
+        n[s] = max(int(np.ceil(max(3.0 * speed / max_step, 3.0 * turn / max_turn) * 1.05)), 1)
+    out = np.empty(n.sum() + 1)
+    p = 0
+    for s in range(segments):
+        for i in range(n[s]):
+            out[p] = s + i / n[s]
+            p += 1
+    out[p] = float(segments)
+    return out
+
+
 def placed_bases(q: np.ndarray, offsets: np.ndarray, anchors: np.ndarray) -> np.ndarray:
     """World poses (N, 2, 3) of both bases for configurations q (N, 5) (object x, y, yaw,
     swing of each base): formation.py's `compose` of each object frame with the base's
@@ -69,16 +100,8 @@ class Plan:
     def sample(self, max_step: float = MAX_STEP, max_turn: float = MAX_TURN) -> np.ndarray:
         """Path parameters dense enough that no centre moves more than max_step and no yaw
         more than max_turn between samples."""
-        arms = np.linalg.norm(self.offsets[:, :2] - self.grasp_local, axis=1)
-        radius = float(np.max(np.linalg.norm(self.grasp_local, axis=1) + arms))
-        d = np.abs(np.diff(self.path.control, axis=1))  # (segments, 3, dim): bounds on the derivative / 3
-        swing = np.max(d[..., 3:] * arms, axis=-1)
-        speed = 3 * np.max(np.linalg.norm(d[..., :2], axis=-1) + radius * d[..., 2] + swing, axis=1)
-        turn = 3 * np.max(d[..., 2] + np.max(d[..., 3:], axis=-1), axis=1)
-        n = np.maximum(np.ceil(np.maximum(speed / max_step, turn / max_turn) * 1.05), 1).astype(int)
-        first = np.cumsum(n) - n
-        k = np.repeat(np.arange(len(n)), n)
-        return np.append(k + (np.arange(n.sum()) - first[k]) / n[k], float(self.path.segments))
+        return _samples(np.ascontiguousarray(self.path.control, dtype=float), np.ascontiguousarray(self.offsets, dtype=float),
+                        np.ascontiguousarray(self.grasp_local, dtype=float), float(max_step), float(max_turn))  # fmt: skip
 
     def poses(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Object frames (N, 3) and base poses (N, 2, 3) at path parameters s."""

@@ -529,12 +529,12 @@ class TransportPlanner:
             junctions, boxes = grow_boxes(free, stack_a[mode_a[begin]], stack_b[mode_b[begin]], t_unwrapped[begin:end],
                                           y_idx[begin:end], x_idx[begin:end], self.config.max_box_cells)  # fmt: skip
             points.extend(begin + junctions)
-            for t_lo, t_hi, y_lo, y_hi, x_lo, x_hi in boxes:
-                corner_lo = origin + np.array([x_lo, y_lo, t_lo, 0, 0]) * scale - half
-                corner_hi = origin + np.array([x_hi, y_hi, t_hi, 0, 0]) * scale + half
-                corner_lo[3:] = corner_hi[3:] = configs[begin, 3:]
-                lo.append(corner_lo)
-                hi.append(corner_hi)
+            zeros = np.zeros(len(boxes))
+            corners_lo = origin + np.stack([boxes[:, 4], boxes[:, 2], boxes[:, 0], zeros, zeros], axis=1) * scale - half
+            corners_hi = origin + np.stack([boxes[:, 5], boxes[:, 3], boxes[:, 1], zeros, zeros], axis=1) * scale + half
+            corners_lo[:, 3:] = corners_hi[:, 3:] = configs[begin, 3:]
+            lo.extend(corners_lo)
+            hi.extend(corners_hi)
         waypoints, lo, hi = configs[points], np.array(lo), np.array(hi)
         # start exactly at the object's pose on its table (yaw on the same branch)
         start = np.concatenate([self.start, [0.0, 0.0]])
