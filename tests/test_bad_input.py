@@ -218,8 +218,11 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path, moment):
     `except BaseException`, which swallowed it: the run went on), at 1 s and 3 s (loading,
     planning or labelling, which takes a minute)."""
     labels = tmp_path / "labels.json"
+    # a user's terminal delivers Ctrl-C to a process that has the default SIGINT action; a
+    # suite started in the background of a non-interactive shell would pass on SIG_IGN
     run = subprocess.Popen([CLI, "label", "--scene", "eval", "--object", "asym_panel", "--labels-out", str(labels)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
     if isinstance(moment, str):
         wait_until_loaded(run, moment)
     else:
