@@ -16,6 +16,7 @@ from cograsp_ms import cli
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
+from cograsp_ms.planning.bezier import BezierPath
 from cograsp_ms.planning.cspace import FormationSpace
 from cograsp_ms.planning.formation import compose, swung
 from cograsp_ms.planning.plan import placed_bases
@@ -355,8 +356,6 @@ def test_dense_check_keeps_the_configured_clearances():
 def test_compiled_bezier_points_are_the_bernstein_form_bit_for_bit():
     """Labels depend on the dense check's samples to the last bit (a dataset's content hash
     must not move when the evaluation is compiled), so compare exactly, not approximately."""
-    from cograsp_ms.planning.bezier import BezierPath
-
     rng = np.random.default_rng(0)
     for segments in (1, 2, 7, 30):
         control = rng.normal(size=(segments, 4, 5)) * 3
