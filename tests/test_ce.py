@@ -336,13 +336,17 @@ def smoke_file(tmp_path_factory):
 def test_train_and_evaluate_on_a_smoke_dataset(smoke_file, tmp_path):
     import h5py
 
-    config = CEConfig(**TINY, epochs=2, split_seed=3)  # seed 3: validation holds scenario 0, which has feasible pairs
+    # smoke holds two physical scenarios (twins at half turns), too few for twin-free parts;
+    # paper seed 3: validation holds scenario 0, which has feasible pairs
+    config = CEConfig(**TINY, epochs=2, split_seed=3, protocol="paper")
     summary = train(smoke_file, tmp_path / "run", config)
     assert summary["epochs"] == 2 and np.isfinite(summary["best_val_loss"]) and summary["seconds"] > 0
     run = json.loads((tmp_path / "run" / "run.json").read_text())
     with h5py.File(smoke_file, "r") as f:
         assert run["data_sha256"] == f.attrs["content_sha256"]
-    assert run["split_seed"] == 3 and run["split_sizes"] == {"train": 3, "val": 1, "test": 0}
+    assert run["split_seed"] == 3 and run["split_sizes"] == {"train": 3, "val": 1, "test": 0, "buffer": 0}
+    stored = read_checkpoint(tmp_path / "run" / "model.pt")["info"]["split"]
+    assert stored["protocol"] == "paper" and sorted(stored["train"] + stored["val"]) == [0, 1, 2, 3]
     assert run["provenance"]["version"] and "torch" in run["provenance"]["dependencies"]
     results = evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="all", out_dir=tmp_path / "report")
     keys = {"top1", "top3", "top5", "random_top1", "random_top3", "random_top5", "accuracy", "precision", "recall", "f1", "auc", "threshold"}
@@ -358,11 +362,48 @@ def test_pretrained_map_encoder_loads_into_torchvision_and_the_ce_model(smoke_fi
     from cograsp_ms.ce.config import PretrainConfig
     from cograsp_ms.ce.pretrain import pretrain
 
-    summary = pretrain(smoke_file, tmp_path / "encoder.pt", PretrainConfig(epochs=1, batch_size=2, map_size=64, raster_size=16, split_seed=3, threads=1))
+    summary = pretrain(smoke_file, tmp_path / "encoder.pt", PretrainConfig(epochs=1, batch_size=2, map_size=64, raster_size=16, split_seed=3,
+                                                                           protocol="paper", threads=1))  # fmt: skip
     assert summary["train_scenarios"] == 3 and set(summary["val_iou"]) == {"walls", "tables", "object"}
+    assert len(json.loads((tmp_path / "encoder.pt.json").read_text())["trained_on"]) == 3
     state = torch.load(tmp_path / "encoder.pt", weights_only=True)
     torchvision.models.resnet18(weights=None).load_state_dict(state)
     model = CEModel(CEConfig(**{**TINY, "map_size": 64}, map_encoder_weights=str(tmp_path / "encoder.pt")))
     assert torch.equal(model.backbone.conv1.weight, state["conv1.weight"]) and not model.backbone.conv1.weight.requires_grad
     with pytest.raises(ValueError, match="--map-encoder-weights"):
         CEModel(CEConfig(**TINY, map_encoder_weights=str(tmp_path / "encoder.pt.json")))
+
+
+def test_an_encoder_that_saw_held_out_maps_is_refused_in_one_line(smoke_file, tmp_path):
+    """An encoder pretrained on another split of the same data (paper, seed 3: scenarios
+    1-3) saw the validation scenario of a paper run with seed 0; under twin-free its maps
+    hold twins of every held-out scenario. Both runs are refused, naming the file, before
+    anything is written; the encoder's own split trains."""
+    import subprocess
+    import sys
+
+    from cograsp_ms.ce.config import PretrainConfig
+    from cograsp_ms.ce.pretrain import pretrain
+
+    encoder = tmp_path / "encoder.pt"
+    pretrain(smoke_file, encoder, PretrainConfig(epochs=1, batch_size=2, map_size=64, raster_size=16, split_seed=3, protocol="paper", threads=1))
+    small = {**TINY, "map_size": 64, "epochs": 1, "map_encoder_weights": str(encoder), "protocol": "paper"}
+    with pytest.raises(ValueError, match="encoder.pt: pretrained on maps this run holds out"):
+        train(smoke_file, tmp_path / "run0", CEConfig(**small, split_seed=0))
+    assert not (tmp_path / "run0").exists()
+    train(smoke_file, tmp_path / "run3", CEConfig(**small, split_seed=3))
+    cli = [sys.executable, "-m", "cograsp_ms.cli", "train", "--data", str(smoke_file), "--out", str(tmp_path / "cli"),
+           "--map-encoder-weights", str(encoder), "--protocol", "paper", "--split-seed", "0", "--epochs", "1"]  # fmt: skip
+    done = subprocess.run(cli, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "encoder.pt" in done.stderr
+    (tmp_path / "encoder.pt.json").unlink()
+    with pytest.raises(ValueError, match="encoder.pt: no encoder.pt.json beside it"):
+        train(smoke_file, tmp_path / "run4", CEConfig(**small, split_seed=3))
+
+
+def test_version_1_checkpoints_read_as_the_paper_protocol():
+    from pathlib import Path
+
+    shipped = Path(__file__).resolve().parents[1] / "assets" / "models" / "ce_train_quarter.pt"
+    payload = read_checkpoint(shipped)
+    assert payload["version"] == 1 and payload["config"].protocol == "paper"

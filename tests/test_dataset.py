@@ -16,7 +16,7 @@ import pytest
 
 from cograsp_ms.dataset.generate import GenerateOptions, generate
 from cograsp_ms.dataset.splits import load_split
-from cograsp_ms.dataset.torch_data import ScenarioDataset, split_by_scenario
+from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.specs import SpecError
 from conftest import closing
 
@@ -108,8 +108,10 @@ def test_torch_dataset_items(smoke_file):
     item = data[1]
     assert item["map"].shape == (3, 224, 224) and 0 <= item["map"].min() and item["map"].max() <= 1
     assert item["G"].shape[0] == item["S"].shape[0] == item["handle"].shape[0]
-    train, val, test = split_by_scenario(10, seed=0)
-    assert sorted(train + val + test) == list(range(10)) and (len(train), len(val), len(test)) == (7, 2, 1)
+
+    from cograsp_ms.dataset.info import describe
+
+    assert describe(path)["physical_scenarios"] == 2  # lab_bar at 0, 90, 180, 270 degrees: twins at half turns
 
 
 def test_existing_file_of_another_run_or_corrupt_is_refused(smoke_file, tmp_path):

@@ -22,7 +22,9 @@ from cograsp_ms.provenance import provenance
 from cograsp_ms.writing import atomic_output
 
 FORMAT = "cograsp-ce-checkpoint"
-VERSION = 1
+VERSION = 2
+"""2: the configuration names its split protocol and `info["split"]` holds the split's
+indices. Version 1 checkpoints predate protocols: they were split the `paper` way."""
 
 
 class CheckpointError(InputError):
@@ -45,8 +47,10 @@ def read_checkpoint(path: str | Path) -> dict:
         raise CheckpointError(f"{path}: not a readable CE checkpoint ({type(err).__name__}: {str(err)[:200]})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a CE checkpoint (no format tag {FORMAT!r})")
-    if payload.get("version") != VERSION:
-        raise CheckpointError(f"{path}: CE checkpoint version {payload.get('version')!r}, this code reads version {VERSION}")
+    if payload.get("version") == 1 and isinstance(payload.get("config"), dict):
+        payload["config"] = {**payload["config"], "protocol": "paper"}
+    elif payload.get("version") != VERSION:
+        raise CheckpointError(f"{path}: CE checkpoint version {payload.get('version')!r}, this code reads versions 1 and {VERSION}")
     try:
         payload["config"] = CEConfig.from_dict(payload.get("config"))
     except (ConfigError, TypeError) as err:

@@ -9,12 +9,12 @@ from cograsp_ms.progress import terminal_progress
 
 
 def add_parsers(sub, add_output) -> None:
-    train = sub.add_parser("train", help="train the CE model on a dataset file (paper, Sec. III; 70/20/10 split by scenario)")
+    train = sub.add_parser("train", help="train the CE model on a dataset file (paper, Sec. III; 70/20/10 split under --protocol)")
     train.add_argument("--data", required=True, help="dataset .h5 written by `cograsp generate`")
     add_output(train, "--out", folder=True, required=True, help="run folder: model.pt, last.pt, metrics.csv, curves.png, run.json")
     train.add_argument("--epochs", type=int, default=None, help="default: the paper's 83")
     train.add_argument("--seed", type=int, default=None, help="initialisation and sampling seed (default 0)")
-    train.add_argument("--split-seed", type=int, default=None, help="seed of the 70/20/10 split by scenario (default 0)")
+    add_split_arguments(train)
     train.add_argument("--map-encoder", choices=("frozen", "scratch"), default=None,
                        help="frozen ResNet18 conv blocks (paper; default) or trained end to end")  # fmt: skip
     train.add_argument("--map-encoder-weights", default=None, help="torchvision ResNet18 state dict for the frozen encoder")
@@ -25,6 +25,7 @@ def add_parsers(sub, add_output) -> None:
     pretrain.add_argument("--data", required=True, help="dataset .h5 (only its training scenarios are used)")
     add_output(pretrain, "--out", required=True, help="ResNet18 state dict (.pt) for --map-encoder-weights")
     pretrain.add_argument("--epochs", type=int, default=None)
+    add_split_arguments(pretrain)
     pretrain.set_defaults(handler=_pretrain)
 
     evaluate = sub.add_parser("evaluate-model", help="offline metrics of a CE model on a dataset (paper, Tables II-IV)")
@@ -41,6 +42,15 @@ def add_parsers(sub, add_output) -> None:
     export.set_defaults(handler=_export)
 
 
+def add_split_arguments(parser) -> None:
+    from cograsp_ms.ce.protocols import PROTOCOLS
+
+    parser.add_argument("--protocol", choices=PROTOCOLS, default=None,
+                        help="how the 70/20/10 split holds scenarios out: twin-free (default: no twin or 15° yaw neighbour of a held-out "
+                             "scenario in training), unseen-table (whole tables held out) or paper (random by scenario, with twins)")  # fmt: skip
+    parser.add_argument("--split-seed", type=int, default=None, help="seed of the split (default 0)")
+
+
 def _overrides(args, names) -> dict:
     return {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
 
@@ -49,7 +59,7 @@ def _train(args) -> dict:
     from cograsp_ms.ce.config import CEConfig
     from cograsp_ms.ce.train import EpochBars, train
 
-    config = replace(CEConfig(), **_overrides(args, ("epochs", "seed", "split_seed", "map_encoder", "map_encoder_weights", "threads")))
+    config = replace(CEConfig(), **_overrides(args, ("epochs", "seed", "split_seed", "protocol", "map_encoder", "map_encoder_weights", "threads")))
     with terminal_progress(args.json, lambda: EpochBars(config.epochs)) as bars:
         summary = train(args.data, args.out, config, progress=bars)
     if not args.json:
@@ -62,7 +72,7 @@ def _pretrain(args) -> dict:
     from cograsp_ms.ce.config import PretrainConfig
     from cograsp_ms.ce.pretrain import pretrain
 
-    summary = pretrain(args.data, args.out, replace(PretrainConfig(), **_overrides(args, ("epochs",))))
+    summary = pretrain(args.data, args.out, replace(PretrainConfig(), **_overrides(args, ("epochs", "split_seed", "protocol"))))
     if not args.json:
         print(f"wrote {summary['out']} ({summary['epochs']} epochs, validation IoU {summary['val_iou']}, {summary['seconds']:.0f} s)")
     return summary

@@ -1,6 +1,7 @@
 """Hyperparameters of the CE model, its training and the map-encoder pretraining.
 
-Defaults are the paper's Table I (Bayesian-optimised there) and its 70 / 20 / 10 split;
+Defaults are the paper's Table I (Bayesian-optimised there) and its 70 / 20 / 10 split,
+cut under the `twin-free` protocol (protocols.py) rather than the paper's plain permutation;
 layer widths, which the paper does not give, are ours. A configuration is stored in every
 checkpoint as a plain dict; reading one back is strict (unknown or missing fields are an
 error), so a checkpoint never silently runs with defaults it was not trained with.
@@ -10,6 +11,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass, fields
 
+from cograsp_ms.ce.protocols import PROTOCOLS
 from cograsp_ms.errors import InputError
 
 MAP_ENCODERS = ("frozen", "scratch")
@@ -49,10 +51,11 @@ class CEConfig(_Strict):
     epochs: int = 83
     lr_factor: float = 0.3741
     lr_patience: int = 3
-    # split by scenario, seeds, threads (torch's thread count changes float sums, so it is
-    # part of what makes a run reproducible)
+    # split (protocols.py), seeds, threads (torch's thread count changes float sums, so it
+    # is part of what makes a run reproducible)
     split_fractions: tuple = (0.7, 0.2, 0.1)
     split_seed: int = 0
+    protocol: str = "twin-free"
     seed: int = 0
     threads: int = 1
     # widths (ours)
@@ -91,8 +94,7 @@ class CEConfig(_Strict):
                 raise ConfigError(f"{name}: expected a positive number, got {getattr(self, name)!r}")
         if not self.alpha >= 1:
             raise ConfigError(f"alpha: expected >= 1 (|DC u N| = alpha * max |DC|), got {self.alpha!r}")
-        if len(self.split_fractions) != 3 or abs(sum(self.split_fractions) - 1) > 1e-9 or min(self.split_fractions) < 0:
-            raise ConfigError(f"split_fractions: expected three non-negative fractions summing to 1, got {self.split_fractions!r}")
+        _check_split(self)
         if self.map_encoder not in MAP_ENCODERS:
             raise ConfigError(f"map_encoder: expected one of {MAP_ENCODERS}, got {self.map_encoder!r}")
         if self.map_encoder == "scratch" and self.map_encoder_weights is not None:
@@ -112,13 +114,24 @@ class PretrainConfig(_Strict):
     raster_size: int = 56
     split_fractions: tuple = (0.7, 0.2, 0.1)
     split_seed: int = 0
-    """Only the training scenarios of this split are used, so validation and test maps stay unseen."""
+    protocol: str = "twin-free"
+    """Only the training scenarios of this split are used, so validation and test maps stay
+    unseen; the CE run that loads the encoder checks that (pretrain.check_encoder)."""
     seed: int = 0
     threads: int = 1
 
     def __post_init__(self):
         for name in ("epochs", "batch_size", "map_size", "raster_size", "threads"):
             _positive_int(self, name)
+        _check_split(self)
+
+
+def _check_split(config) -> None:
+    fractions = config.split_fractions
+    if len(fractions) != 3 or abs(sum(fractions) - 1) > 1e-9 or min(fractions) < 0:
+        raise ConfigError(f"split_fractions: expected three non-negative fractions summing to 1, got {fractions!r}")
+    if config.protocol not in PROTOCOLS:
+        raise ConfigError(f"protocol: expected one of {PROTOCOLS}, got {config.protocol!r}")
 
 
 def _positive_int(config, name: str, minimum: int = 1) -> None:

@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cograsp_ms.ce.config import CEConfig
 from cograsp_ms.ce.inputs import prepare
+from cograsp_ms.ce.protocols import split
+from cograsp_ms.dataset.identity import dataset_identities
 from cograsp_ms.dataset.store import read_attrs
-from cograsp_ms.dataset.torch_data import ScenarioDataset, split_by_scenario
+from cograsp_ms.dataset.torch_data import ScenarioDataset
 
 SPLITS = ("train", "val", "test", "all")
 
@@ -25,9 +26,11 @@ def dataset_sha256(path: str | Path) -> str:
     return str(read_attrs(Path(path))["content_sha256"])
 
 
-def split_indices(count: int, config: CEConfig) -> dict[str, list[int]]:
-    train, val, test = split_by_scenario(count, config.split_seed, config.split_fractions)
-    return {"train": train, "val": val, "test": test, "all": list(range(count))}
+def split_indices(path: str | Path, config) -> dict:
+    """The run's parts of a dataset file under its protocol (protocols.split), with "all"."""
+    identities = dataset_identities(path)
+    parts = split(identities, config.protocol, config.split_fractions, config.split_seed)
+    return {**parts, "all": list(range(len(identities)))}
 
 
 def load_scenarios(path: str | Path, indices) -> list[dict]:

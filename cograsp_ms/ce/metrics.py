@@ -144,9 +144,15 @@ def evaluate_model(data_path: str | Path, model_path: str | Path, split: str = "
                          "of that training; evaluate it whole with --split all")  # fmt: skip
     if checkpoint.get("threshold") is None:
         raise CheckpointError(f"{model_path}: a checkpoint of an unfinished run (no validation threshold); rerun its training command to finish it")
-    indices = split_indices(len(ScenarioDataset(data_path)), checkpoint["config"])[split]
+    stored = checkpoint.get("info", {}).get("split")
+    if split == "all":
+        indices, protocol = list(range(len(ScenarioDataset(data_path)))), None
+    elif stored is not None:
+        indices, protocol = stored[split], stored["protocol"]
+    else:  # a version-1 checkpoint: the paper's split, recomputed from its seed
+        indices, protocol = split_indices(data_path, checkpoint["config"])[split], checkpoint["config"].protocol
     results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
-    results |= {"split": split, "data": str(data_path), "data_sha256": sha, "model": str(model_path)}
+    results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path)}
     if out_dir is not None:
         from cograsp_ms.ce.report import write_evaluation
 

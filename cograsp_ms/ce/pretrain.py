@@ -16,6 +16,7 @@ model, with a JSON sidecar (configuration, dataset hash, losses, IoU on validati
 
 from __future__ import annotations
 
+import json
 import time
 from pathlib import Path
 
@@ -26,9 +27,11 @@ import torchvision
 from torch import nn
 
 from cograsp_ms.ce.config import PretrainConfig
-from cograsp_ms.ce.data import dataset_sha256
+from cograsp_ms.ce.data import dataset_sha256, split_indices
 from cograsp_ms.ce.networks import normalised_map
-from cograsp_ms.dataset.torch_data import split_by_scenario
+from cograsp_ms.ce.protocols import forbidden_in_training
+from cograsp_ms.dataset.identity import Identity, dataset_identities
+from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import provenance
 from cograsp_ms.scenario import Scenario
 from cograsp_ms.writing import atomic_output, write_json_atomic
@@ -72,9 +75,8 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
     threads = torch.get_num_threads()
     torch.set_num_threads(config.threads)
     try:
-        with h5py.File(data_path, "r") as f:
-            count = len(f["scenarios"])
-        train_idx, val_idx, _ = split_by_scenario(count, config.split_seed, config.split_fractions)
+        parts = split_indices(data_path, config)
+        train_idx, val_idx = parts["train"], parts["val"]
         maps, targets = maps_and_targets(data_path, train_idx, config.raster_size)
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(config.seed)
@@ -107,9 +109,40 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
         torch.save(net.state_dict(), tmp)
     summary = {"out": str(out_path), "epochs": config.epochs, "train_loss": losses, "val_iou": iou,
                "train_scenarios": len(train_idx), "seconds": time.perf_counter() - start}  # fmt: skip
-    write_json_atomic(out_path.with_name(out_path.name + ".json"), {**summary, "config": config.to_dict(), "data": str(data_path),
-                      "data_sha256": dataset_sha256(data_path), "provenance": provenance()})  # fmt: skip
+    identities = dataset_identities(data_path)
+    write_json_atomic(sidecar(out_path), {**summary, "config": config.to_dict(), "data": str(data_path),
+                      "data_sha256": dataset_sha256(data_path), "trained_on": [identities[k].to_list() for k in train_idx],
+                      "provenance": provenance()})  # fmt: skip
     return summary
+
+
+def sidecar(weights: str | Path) -> Path:
+    """The JSON beside an encoder's weights: its configuration and the maps it learned from."""
+    weights = Path(weights)
+    return weights.with_name(weights.name + ".json")
+
+
+def check_encoder(weights: str | Path, data_path: str | Path, parts: dict, protocol: str) -> None:
+    """Refuse a pretrained encoder that saw a scenario this run holds out (or, under the
+    protocol's rule, a twin, yaw neighbour or table of one): its maps are recorded by
+    identity in the sidecar, so encoders pretrained on another dataset are checked too.
+    Weights without a record are refused, as nothing says what they saw."""
+    record = sidecar(weights)
+    try:
+        seen = [Identity.from_list(v) for v in json.loads(record.read_text())["trained_on"]]
+    except FileNotFoundError:
+        raise InputError(f"--map-encoder-weights {weights}: no {record.name} beside it recording the maps it was trained on, so it may have "
+                         'seen this run\'s held-out scenarios; pretrain it with `cograsp pretrain-map`, or write {"trained_on": []} there '
+                         "for weights that never saw these scenes") from None  # fmt: skip
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        raise InputError(f"--map-encoder-weights {weights}: {record.name} is not a readable encoder record ({type(err).__name__}: {err})") from None
+    identities = dataset_identities(data_path)
+    held_out = [identities[k] for k in parts["val"] + parts["test"]]
+    leaked = next((s for s in seen if forbidden_in_training(s, held_out, protocol)), None)
+    if leaked is not None:
+        raise InputError(f"--map-encoder-weights {weights}: pretrained on maps this run holds out under --protocol {protocol} "
+                         f"(e.g. table {leaked.table} at yaw {leaked.yaw:.4f} rad of scene {leaked.scene[:12]}…); "
+                         "pretrain it on this run's split (same --protocol and --split-seed)")  # fmt: skip
 
 
 @torch.no_grad()

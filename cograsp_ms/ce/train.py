@@ -37,7 +37,7 @@ from cograsp_ms.ce.data import dataset_sha256, load_scenarios, split_indices
 from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
 from cograsp_ms.ce.metrics import scenario_metrics
 from cograsp_ms.ce.networks import CEModel
-from cograsp_ms.dataset.torch_data import ScenarioDataset
+from cograsp_ms.ce.pretrain import check_encoder
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import file_sha256, provenance
 from cograsp_ms.writing import write_json_atomic, write_text_atomic
@@ -48,12 +48,17 @@ TRAINING_STREAM = 0
 
 
 def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfig(), progress=None) -> dict:
-    """Train on the 70 % of a dataset file (validation on the 20 %) and return the summary
-    {epochs, best_val_loss, best_epoch, threshold, seconds, ...}."""
+    """Train on the training part of a dataset file under the config's protocol (validation
+    on its validation part) and return the summary {epochs, best_val_loss, best_epoch,
+    threshold, seconds, ...}. The split is stored in every checkpoint; a pretrained map
+    encoder whose training maps include a held-out scenario is refused."""
     sha = dataset_sha256(data_path)  # first: a file that is not a dataset fails here, with a clear message
-    indices = split_indices(len(ScenarioDataset(data_path)), config)
-    info = {"data": str(data_path), "split_sizes": {k: len(indices[k]) for k in ("train", "val", "test")}}
-    return fit(load_scenarios(data_path, indices["train"]), load_scenarios(data_path, indices["val"]), out_dir, config, sha, progress, info)
+    parts = split_indices(data_path, config)
+    if config.map_encoder_weights is not None:
+        check_encoder(config.map_encoder_weights, data_path, parts, config.protocol)
+    info = {"data": str(data_path), "split_sizes": {k: len(parts[k]) for k in ("train", "val", "test", "buffer")},
+            "split": {k: parts[k] for k in ("protocol", "train", "val", "test", "buffer")}}  # fmt: skip
+    return fit(load_scenarios(data_path, parts["train"]), load_scenarios(data_path, parts["val"]), out_dir, config, sha, progress, info)
 
 
 def fit(train_scenarios: list[dict], val_scenarios: list[dict], out_dir: str | Path, config: CEConfig, data_sha256: str,

@@ -63,7 +63,8 @@ def _dataset_info(args) -> dict:
     if args.plot:
         contact_sheet(args.file, args.plot)
     if not args.json:
-        print(f"{args.file}: split {summary['split']}, {summary['scenarios']} scenarios, m {summary['m_min']}-{summary['m_max']} "
+        print(f"{args.file}: split {summary['split']}, {summary['scenarios']} scenarios "
+              f"({summary['physical_scenarios'] if summary['physical_scenarios'] is not None else 'unknown'} physically distinct), m {summary['m_min']}-{summary['m_max']} "
               f"(median {summary['m_median']:g}), {summary['feasible_fraction']:.1%} of pairs feasible, "
               f"{summary['scenarios_without_feasible_pair']} scenarios without a feasible pair")  # fmt: skip
         for reason, count in sorted(summary["reasons"].items(), key=lambda kv: -kv[1]):

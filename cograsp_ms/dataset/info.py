@@ -9,10 +9,14 @@ import h5py
 import numpy as np
 
 from cograsp_ms.dataset import store
+from cograsp_ms.dataset.identity import dataset_identities, distinct_physical
+from cograsp_ms.errors import InputError
 
 
 def describe(path: str | Path) -> dict:
-    """Counts, the m distribution, feasibility and the reasons histogram of a dataset."""
+    """Counts, the m distribution, feasibility and the reasons histogram of a dataset, and
+    how many physically distinct scenarios it holds (twins of a symmetric object count
+    once; None when an object spec is not on this machine)."""
     attrs = store.read_attrs(Path(path))
     names = json.loads(attrs["reason_names"])
     histogram = np.zeros(len(names), dtype=np.int64)
@@ -29,8 +33,12 @@ def describe(path: str | Path) -> dict:
             pairs += m * (m - 1)
             empty += int(not S.any())
     ms = np.array(ms) if ms else np.zeros(1, dtype=int)
+    try:
+        physical = distinct_physical(dataset_identities(path))
+    except InputError:
+        physical = None
     return {
-        "scenarios": int(attrs["scenarios"]), "split": attrs["split_name"], "content_sha256": attrs["content_sha256"],
+        "scenarios": int(attrs["scenarios"]), "physical_scenarios": physical, "split": attrs["split_name"], "content_sha256": attrs["content_sha256"],
         "m_min": int(ms.min()), "m_median": float(np.median(ms)), "m_max": int(ms.max()), "pairs": pairs,
         "feasible": feasible, "feasible_fraction": feasible / max(pairs, 1), "scenarios_without_feasible_pair": empty,
         "reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n},

@@ -46,12 +46,3 @@ class ScenarioDataset(Dataset):
         state = dict(self.__dict__)
         state["_file"] = None
         return state
-
-
-def split_by_scenario(count: int, seed: int, fractions=(0.7, 0.2, 0.1)) -> tuple[list[int], list[int], list[int]]:
-    """Train / validation / test scenario indices: a seeded permutation cut by `fractions`
-    (the paper's 70 / 20 / 10), so no scenario's pairs are on two sides."""
-    order = np.random.default_rng(seed).permutation(count)
-    n_train = int(round(fractions[0] * count))
-    n_val = int(round(fractions[1] * count))
-    return sorted(order[:n_train].tolist()), sorted(order[n_train : n_train + n_val].tolist()), sorted(order[n_train + n_val :].tolist())
