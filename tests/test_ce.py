@@ -352,7 +352,9 @@ def test_train_and_evaluate_on_a_smoke_dataset(smoke_file, tmp_path):
     keys = {"top1", "top3", "top5", "random_top1", "random_top3", "random_top5", "accuracy", "precision", "recall", "f1", "auc", "threshold"}
     assert keys <= results.keys() and results["scenarios"] == 4 and results["topk_scenarios"] == 2 and results["scenarios_without_feasible"] == 2
     assert 0 <= results["random_top1"] <= results["random_top3"] <= results["random_top5"] <= 1
-    assert "Table II" in (tmp_path / "report" / "report.md").read_text()
+    assert "Table II" in (tmp_path / "report" / "report.md").read_text() and " of 4; 95 % CI" in (tmp_path / "report" / "report.md").read_text()
+    assert results["intervals"]["top1"]["n"] == 2 and results["intervals"]["top1_all"]["n"] == 4
+    assert (tmp_path / "report" / "pr.png").stat().st_size > 0 and 0 <= results["average_precision"] <= 1
     assert (tmp_path / "report" / "roc.png").stat().st_size > 0 and (tmp_path / "report" / "affinity.png").stat().st_size > 0
     with pytest.raises(ValueError, match="--split"):
         evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="validation")

@@ -83,8 +83,15 @@ def _evaluate(args) -> dict:
 
     results = evaluate_model(args.data, args.model, split=args.split, out_dir=args.report)
     if not args.json:
-        print(f"top-1/3/5 {results['top1']:.1%} / {results['top3']:.1%} / {results['top5']:.1%} (random {results['random_top1']:.1%} / "
-              f"{results['random_top3']:.1%} / {results['random_top5']:.1%}); AUC {results['auc']:.3f}, F1 {results['f1']:.3f} at {results['threshold']:.2f}")  # fmt: skip
+        from cograsp_ms.stats import format_rate
+
+        rates = results["intervals"]
+        for k in (1, 3, 5):
+            print(f"top-{k} {format_rate(rates[f'top{k}'])}; over all scenarios {format_rate(rates[f'top{k}_all'])}; "
+                  f"random {results[f'random_top{k}']:.1%}")  # fmt: skip
+        for name in ("accuracy", "precision", "recall"):
+            print(f"{name} {format_rate(rates[name], 2)} at P(D=1) >= {results['threshold']:.3f}")
+        print(f"F1 {results['f1']:.3f}, AUC {results['auc']:.4f}, average precision {results['average_precision']:.4f}")
     return results
 
 

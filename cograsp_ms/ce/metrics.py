@@ -25,6 +25,7 @@ from cograsp_ms.ce.loss import eligible
 from cograsp_ms.ce.ranking import pair_scores, ranked_pairs
 from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.errors import InputError
+from cograsp_ms.stats import bootstrap_interval, rate
 
 KS = (1, 3, 5)
 
@@ -73,14 +74,48 @@ def best_f1_threshold(p: np.ndarray, y: np.ndarray) -> float:
     return float(scores[int(np.argmax(f1))])
 
 
-def classification(p: np.ndarray, y: np.ndarray, threshold: float) -> dict:
+def confusion(p: np.ndarray, y: np.ndarray, threshold: float) -> np.ndarray:
+    """(tp, fp, fn, tn) of the rule p >= threshold."""
     predicted = p >= threshold
-    tp, fp = int((predicted & y).sum()), int((predicted & ~y).sum())
-    fn, tn = int((~predicted & y).sum()), int((~predicted & ~y).sum())
+    return np.array([(predicted & y).sum(), (predicted & ~y).sum(), (~predicted & y).sum(), (~predicted & ~y).sum()], dtype=np.int64)
+
+
+def f1_of(counts: np.ndarray) -> float:
+    tp, fp, fn, _ = counts
+    return float(2 * tp / (2 * tp + fp + fn)) if tp else 0.0
+
+
+def classification(p: np.ndarray, y: np.ndarray, threshold: float) -> dict:
+    tp, fp, fn, tn = (int(v) for v in confusion(p, y, threshold))
     precision = tp / (tp + fp) if tp + fp else 0.0
     recall = tp / (tp + fn) if tp + fn else 0.0
-    return {"accuracy": (tp + tn) / max(len(p), 1), "precision": precision, "recall": recall,
-            "f1": 2 * precision * recall / (precision + recall) if precision + recall else 0.0}  # fmt: skip
+    return {"accuracy": (tp + tn) / max(len(p), 1), "precision": precision, "recall": recall, "f1": f1_of(np.array([tp, fp, fn, tn]))}
+
+
+def classification_rates(per_scenario: np.ndarray) -> dict:
+    """Accuracy, precision and recall as rates with counts and Wilson intervals (stats.py;
+    over pairs, which a scenario's clustering makes optimistic), and F1 with a bootstrap
+    interval over scenarios, from per-scenario (tp, fp, fn, tn)."""
+    tp, fp, fn, tn = (int(v) for v in per_scenario.sum(0)) if len(per_scenario) else (0, 0, 0, 0)
+    return {"accuracy": rate(tp + tn, tp + fp + fn + tn), "precision": rate(tp, tp + fp), "recall": rate(tp, tp + fn),
+            "f1": {"rate": f1_of(np.array([tp, fp, fn, tn])), "ci95": bootstrap_interval(per_scenario, f1_of),
+                   "interval": "bootstrap over scenarios"}}  # fmt: skip
+
+
+def average_precision(p: np.ndarray, y: np.ndarray) -> float:
+    """Area under the precision-recall step curve: sum over thresholds of precision times
+    the recall gained (ties of equal score enter together)."""
+    if not y.any():
+        return float("nan")
+    _, tp, fp = _cumulative(p, y)
+    recall = tp / y.sum()
+    return float(np.sum(np.diff(np.r_[0.0, recall]) * tp / (tp + fp)))
+
+
+def pr_curve(p: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(recall, precision) at every distinct threshold, highest first."""
+    _, tp, fp = _cumulative(p, y)
+    return tp / max(y.sum(), 1), tp / np.maximum(tp + fp, 1)
 
 
 def auc_roc(p: np.ndarray, y: np.ndarray) -> float:
@@ -101,8 +136,11 @@ def roc_curve(p: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def scenario_metrics(model, scenarios, threshold: float | None = None) -> tuple[dict, dict]:
     """(metrics, curves): top-k, random top-k, classification at `threshold` (None: the one
-    maximising F1 on these scenarios, as training does on validation), AUC and counts;
-    curves holds the ROC and the affinity of the scenario with the most feasible pairs."""
+    maximising F1 on these scenarios, as training does on validation), AUC, average
+    precision and counts; `intervals` gives each rate with its n of N and 95 % interval,
+    top-k both over scenarios with a feasible pair and over all (those without one count
+    as misses, as they do in physics). Curves hold the ROC, the precision-recall curve and
+    the affinity of the scenario with the most feasible pairs."""
     tau = model.config.tau
     hits, chance, probabilities, labels = {k: [] for k in KS}, {k: [] for k in KS}, [], []
     shown = None
@@ -124,10 +162,14 @@ def scenario_metrics(model, scenarios, threshold: float | None = None) -> tuple[
     threshold = best_f1_threshold(p, y) if threshold is None else threshold
     out = {f"top{k}": float(np.mean(hits[k])) if with_feasible else float("nan") for k in KS}
     out |= {f"random_top{k}": float(np.mean(chance[k])) if with_feasible else float("nan") for k in KS}
-    out |= classification(p, y, threshold) | {"auc": auc_roc(p, y), "threshold": float(threshold)}
+    out |= classification(p, y, threshold) | {"auc": auc_roc(p, y), "average_precision": average_precision(p, y), "threshold": float(threshold)}
     out |= {"scenarios": len(scenarios), "topk_scenarios": with_feasible, "scenarios_without_feasible": len(scenarios) - with_feasible,
             "pairs": int(len(y)), "feasible_pairs": int(y.sum())}  # fmt: skip
-    return out, {"roc": roc_curve(p, y), "affinity": shown}
+    per_scenario = np.array([confusion(ps, ys, threshold) for ps, ys in zip(probabilities, labels)]).reshape(-1, 4)
+    intervals = {f"top{k}": rate(sum(hits[k]), with_feasible) for k in KS}
+    intervals |= {f"top{k}_all": rate(sum(hits[k]), len(scenarios)) for k in KS}
+    out["intervals"] = intervals | classification_rates(per_scenario)
+    return out, {"roc": roc_curve(p, y), "pr": pr_curve(p, y), "affinity": shown}
 
 
 def evaluate_model(data_path: str | Path, model_path: str | Path, split: str = "test", out_dir: str | Path | None = None) -> dict:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from cograsp_ms.progress import terminal_progress
 from cograsp_ms.recording import VIDEO_SIZE
+from cograsp_ms.stats import format_rate
 
 
 def _positive(text: str) -> int:
@@ -70,13 +71,9 @@ def _evaluate(args) -> dict:
     if not args.json:
         for name in names:
             rates = summary["policies"][name]
-            print(f"{name:>12}: " + "  ".join(f"success@{k} {_pct(rates[f'top{k}'])}" for k in settings.ks))
+            print(f"{name:>12}: " + "  ".join(f"success@{k} {format_rate(rates['intervals'][f'top{k}'])}" for k in settings.ks))
         print(f"{summary['episodes']} scenarios, {run['seconds']:.0f} s; report {report}")
     return {**summary, "out": out, "report": report, "seconds": run["seconds"]}
-
-
-def _pct(v) -> str:
-    return "-" if v is None else f"{100 * v:5.1f} %"
 
 
 def _bar(desc: str):

@@ -18,13 +18,17 @@ from pathlib import Path
 
 import numpy as np
 
+from cograsp_ms.stats import format_rate, rate
 from cograsp_ms.writing import atomic_output, write_text_atomic
 
 
 def success_at(episodes: list[dict], k: int) -> float | None:
-    if not episodes:
-        return None
-    return sum(e["first_success"] is not None and e["first_success"] <= k for e in episodes) / len(episodes)
+    return success_rate(episodes, k)["rate"]
+
+
+def success_rate(episodes: list[dict], k: int) -> dict:
+    """success@k as stats.rate: the fraction, n of N and its Wilson 95 % interval."""
+    return rate(sum(e["first_success"] is not None and e["first_success"] <= k for e in episodes), len(episodes))
 
 
 def summarise(episodes: list[dict], names: list[str], ks: list[int]) -> dict:
@@ -36,7 +40,8 @@ def summarise(episodes: list[dict], names: list[str], ks: list[int]) -> dict:
     for k in ks:
         out[f"top{k}"] = success_at(primary, k)
         out[f"random_top{k}"] = success_at(by_policy.get("random", []), k)
-    out["policies"] = {n: {**{f"top{k}": success_at(eps, k) for k in ks}, "scenarios": len(eps)} for n, eps in by_policy.items()}
+    out["policies"] = {n: {**{f"top{k}": success_at(eps, k) for k in ks}, "scenarios": len(eps),
+                           "intervals": {f"top{k}": success_rate(eps, k) for k in ks}} for n, eps in by_policy.items()}  # fmt: skip
     out["per_object"] = _grouped(by_policy, lambda e: e["object"], top)
     out["per_table"] = _grouped(by_policy, lambda e: f"{e['scene']}/t{e['table']}", top)
     out["agreement"] = agreement(episodes)
@@ -111,6 +116,9 @@ def write_report(out_dir: str | Path, summary: dict, episodes: list[dict], title
              f"within the first k pairs of the policy's order (an unplannable pair is a failed attempt).", "",
              "| policy | " + " | ".join(f"success@{k}" for k in ks) + " |", "|---" * (len(ks) + 1) + "|"]  # fmt: skip
     lines += [f"| {n} | " + " | ".join(_pct(summary["policies"][n][f"top{k}"]) for k in ks) + " |" for n in names]
+    lines += ["", "With n of N and the Wilson 95 % interval:", "", "| policy | " + " | ".join(f"success@{k}" for k in ks) + " |",
+              "|---" * (len(ks) + 1) + "|"]  # fmt: skip
+    lines += [f"| {n} | " + " | ".join(format_rate(summary["policies"][n]["intervals"][f"top{k}"]) for k in ks) + " |" for n in names]
     lines += ["", "## Planner calls and seconds to the first physical success", "",
               "On the scenarios where both policies succeeded; mean / median.", "",
               "| policy | scenarios | planner calls | wall seconds | CPU seconds |", "|---|---|---|---|---|"]  # fmt: skip
