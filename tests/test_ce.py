@@ -15,7 +15,8 @@ from cograsp_ms.ce.checkpoint import CheckpointError, load_model, read_checkpoin
 from cograsp_ms.ce.config import CEConfig, ConfigError
 from cograsp_ms.ce.data import with_prepared
 from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
-from cograsp_ms.ce.metrics import auc_roc, best_f1_threshold, classification, evaluate_model, random_topk
+from cograsp_ms.ce.evaluate import evaluate_model
+from cograsp_ms.ce.metrics import auc_roc, best_f1_threshold, classification, random_topk
 from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.ce.ranking import rank, ranked_pairs
 from cograsp_ms.ce.train import fit, train

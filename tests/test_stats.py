@@ -43,3 +43,20 @@ def test_average_precision_against_the_definition():
     assert average_precision(p, y) == pytest.approx(expected)
     recall, precision = pr_curve(p, y)
     assert recall[-1] == 1 and precision[-1] == pytest.approx(y.mean())
+
+
+def test_leave_one_group_out_scores_each_group_with_the_others_threshold():
+    from cograsp_ms.ce.calibration import leave_one_group_out, rule_scores
+    from cograsp_ms.ce.metrics import best_f1_threshold
+
+    # group "a": feasible pairs score 0.8-0.9, infeasible 0.1; group "b": 0.35 vs 0.1
+    a = (np.array([0.9, 0.8, 0.1, 0.1]), np.array([True, True, False, False]))
+    b = (np.array([0.35, 0.36, 0.1, 0.12]), np.array([True, True, False, False]))
+    out = leave_one_group_out([a, b, a], ["a", "b", "a"])
+    assert out["thresholds"] == {"a": best_f1_threshold(*b), "b": best_f1_threshold(np.r_[a[0], a[0]], np.r_[a[1], a[1]])}
+    # "b" judged by the threshold fitted on "a" (0.8) misses both its feasible pairs
+    assert out["recall"]["k"] == 4 and out["recall"]["n"] == 6 and out["precision"]["rate"] == 1.0
+    A = np.array([[-np.inf, 2.0, 1.0], [2.0, -np.inf, 0.0], [1.0, 0.0, -np.inf]])
+    S = np.array([[0, 1, 0], [1, 0, 0], [0, 0, 0]], bool)
+    values, labels = rule_scores(A, S, 1.0, "relative")
+    assert values.max() == 0.0 and labels.tolist() == [True, False, False]

@@ -6,10 +6,13 @@ inputs.py     per-element features and the canonical order of G
 networks.py   centre and context networks, `CEModel.affinity`
 loss.py       negative sampling and the weighted objective
 data.py       dataset scenarios in memory, the split
+protocols.py  paper / twin-free / unseen-table splits, the held-out rule
 train.py      `train` / `fit`, checkpoints every epoch, resume
 checkpoint.py saving and loading, `CheckpointError`
 pretrain.py   occupancy pretraining of the map encoder
 ranking.py    `rank`, `ranked_pairs`
-metrics.py    top-k, random baseline, P/R/F1, AUC, `evaluate_model`
-report.py     markdown report, ROC, affinity heat-map, training curves
+metrics.py    top-k, random baseline, P/R/F1, AUC, average precision (numpy only)
+calibration.py  thresholds calibrated on held-out objects
+evaluate.py   `evaluate_model` (what `cograsp evaluate-model` runs)
+report.py     markdown report, ROC, precision-recall, affinity heat-map, training curves
 """

@@ -33,7 +33,9 @@ def add_parsers(sub, add_output) -> None:
     evaluate.add_argument("--model", required=True, help="model.pt written by `cograsp train`")
     evaluate.add_argument("--split", choices=("test", "val", "all"), default="test",
                           help="scenarios to score: the held-out 10 %% / 20 %% of the training split, or all (another dataset)")  # fmt: skip
-    add_output(evaluate, "--report", folder=True, default=None, help="folder for report.md, roc.png and affinity.png")
+    add_output(evaluate, "--report", folder=True, default=None, help="folder for report.md, roc.png, pr.png and affinity.png")
+    evaluate.add_argument("--calibrate-by", choices=("object",), default=None,
+                          help="also classify with thresholds fitted leave-one-object-out (absolute and per-scenario relative rules)")  # fmt: skip
     evaluate.set_defaults(handler=_evaluate)
 
     export = sub.add_parser("export-model", help="a trained model.pt as a small fp16 checkpoint to ship (no training state)")
@@ -79,9 +81,9 @@ def _pretrain(args) -> dict:
 
 
 def _evaluate(args) -> dict:
-    from cograsp_ms.ce.metrics import evaluate_model
+    from cograsp_ms.ce.evaluate import evaluate_model
 
-    results = evaluate_model(args.data, args.model, split=args.split, out_dir=args.report)
+    results = evaluate_model(args.data, args.model, split=args.split, out_dir=args.report, calibrate_by=args.calibrate_by)
     if not args.json:
         from cograsp_ms.stats import format_rate
 
@@ -92,6 +94,10 @@ def _evaluate(args) -> dict:
         for name in ("accuracy", "precision", "recall"):
             print(f"{name} {format_rate(rates[name], 2)} at P(D=1) >= {results['threshold']:.3f}")
         print(f"F1 {results['f1']:.3f}, AUC {results['auc']:.4f}, average precision {results['average_precision']:.4f}")
+        for rule in ("absolute", "relative") if "calibration" in results else ():
+            c = results["calibration"][rule]
+            print(f"{rule} threshold, leave-one-{args.calibrate_by}-out: precision {format_rate(c['precision'], 2)}, "
+                  f"recall {format_rate(c['recall'], 2)}, F1 {c['f1']['rate']:.3f}")  # fmt: skip
     return results
 
 

@@ -10,21 +10,16 @@ Classification is over the same eligible unordered pairs, each scored as it is r
 (ranking.py: the mean of A_ij and A_ji) through the training's P(D = 1) = sigmoid(. / tau):
 accuracy, precision, recall and F1 at the threshold that maximises F1 on
 the validation split (chosen when training ends and stored in the checkpoint), and
-AUC-ROC as the rank statistic (Mann-Whitney U, ties counted half).
+AUC-ROC as the rank statistic (Mann-Whitney U, ties counted half), and average precision.
+Every rate also comes with its n of N and a 95 % interval (stats.py).
 """
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 
-from cograsp_ms.ce.checkpoint import CheckpointError, load_model
-from cograsp_ms.ce.data import SPLITS, dataset_sha256, load_scenarios, split_indices
 from cograsp_ms.ce.loss import eligible
 from cograsp_ms.ce.ranking import pair_scores, ranked_pairs
-from cograsp_ms.dataset.torch_data import ScenarioDataset
-from cograsp_ms.errors import InputError
 from cograsp_ms.stats import bootstrap_interval, rate
 
 KS = (1, 3, 5)
@@ -140,13 +135,15 @@ def scenario_metrics(model, scenarios, threshold: float | None = None) -> tuple[
     precision and counts; `intervals` gives each rate with its n of N and 95 % interval,
     top-k both over scenarios with a feasible pair and over all (those without one count
     as misses, as they do in physics). Curves hold the ROC, the precision-recall curve and
-    the affinity of the scenario with the most feasible pairs."""
+    the affinity of the scenario with the most feasible pairs, and `scored` every
+    scenario's (A, S)."""
     tau = model.config.tau
-    hits, chance, probabilities, labels = {k: [] for k in KS}, {k: [] for k in KS}, [], []
+    hits, chance, probabilities, labels, scored = {k: [] for k in KS}, {k: [] for k in KS}, [], [], []
     shown = None
     for index, s in enumerate(scenarios):
         S, handle = np.asarray(s["S"], dtype=bool), np.asarray(s["handle"])
         A = model.affinity(s["map"], s["V"], s["G"], s["handle"]).double().numpy()
+        scored.append((A, S))
         if shown is None or S.sum() > shown["S"].sum():
             shown = {"A": A, "S": S, "index": int(s.get("index", index))}
         p, y = pair_probabilities(A, S, tau)
@@ -169,34 +166,4 @@ def scenario_metrics(model, scenarios, threshold: float | None = None) -> tuple[
     intervals = {f"top{k}": rate(sum(hits[k]), with_feasible) for k in KS}
     intervals |= {f"top{k}_all": rate(sum(hits[k]), len(scenarios)) for k in KS}
     out["intervals"] = intervals | classification_rates(per_scenario)
-    return out, {"roc": roc_curve(p, y), "pr": pr_curve(p, y), "affinity": shown}
-
-
-def evaluate_model(data_path: str | Path, model_path: str | Path, split: str = "test", out_dir: str | Path | None = None) -> dict:
-    """Offline metrics of a checkpoint on a split of a dataset file; with `out_dir`, also the
-    markdown report, the ROC plot and an affinity heat-map there. "train", "val" and "test"
-    are the checkpoint's own split of its training dataset; any other dataset (e.g. the
-    generalization split) is evaluated whole, with split "all"."""
-    if split not in SPLITS:
-        raise InputError(f"--split: expected one of {SPLITS}, got {split!r}")
-    model, checkpoint = load_model(model_path)
-    sha = dataset_sha256(data_path)
-    if split != "all" and sha != checkpoint["data_sha256"]:
-        raise InputError(f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {split} split "
-                         "of that training; evaluate it whole with --split all")  # fmt: skip
-    if checkpoint.get("threshold") is None:
-        raise CheckpointError(f"{model_path}: a checkpoint of an unfinished run (no validation threshold); rerun its training command to finish it")
-    stored = checkpoint.get("info", {}).get("split")
-    if split == "all":
-        indices, protocol = list(range(len(ScenarioDataset(data_path)))), None
-    elif stored is not None:
-        indices, protocol = stored[split], stored["protocol"]
-    else:  # a version-1 checkpoint: the paper's split, recomputed from its seed
-        indices, protocol = split_indices(data_path, checkpoint["config"])[split], checkpoint["config"].protocol
-    results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
-    results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path)}
-    if out_dir is not None:
-        from cograsp_ms.ce.report import write_evaluation
-
-        results["report"] = write_evaluation(results, curves, Path(out_dir))
-    return results
+    return out, {"roc": roc_curve(p, y), "pr": pr_curve(p, y), "affinity": shown, "scored": scored}
