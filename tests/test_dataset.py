@@ -139,3 +139,19 @@ def test_kill_minus_nine_then_resume_gives_the_same_file(smoke_file, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     assert json.loads(done.stdout.strip().splitlines()[-1])["content_sha256"] == reference["content_sha256"]
     assert [p.name for p in tmp_path.iterdir()] == ["killed.h5"]
+
+
+def test_labels_do_not_depend_on_numpys_cpu_dispatch(tmp_path):
+    """The content hash must be the same on every x86 machine: numpy picks its SIMD loops
+    (AVX-512 among them, not all correctly rounded) by the CPU, so generate with the
+    machine's own dispatch and with the AVX-512 and AVX2 loops switched off."""
+    hashes = set()
+    for k, disabled in enumerate(("", "X86_V4", "X86_V3 X86_V4")):
+        env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": disabled}
+        out = tmp_path / f"dispatch{k}.h5"
+        cmd = [sys.executable, "-m", "cograsp_ms.cli", "generate", "--split", "smoke", "--limit", "1", "--workers", "1",
+               "--out", str(out), "--json"]  # fmt: skip
+        done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
+        assert done.returncode == 0, done.stderr[-2000:]
+        hashes.add(json.loads(done.stdout.strip().splitlines()[-1])["content_sha256"])
+    assert len(hashes) == 1

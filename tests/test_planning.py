@@ -7,6 +7,8 @@ from dataclasses import asdict
 from importlib import metadata
 from pathlib import Path
 
+import math
+
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
@@ -355,14 +357,21 @@ def test_dense_check_keeps_the_configured_clearances():
 
 def test_compiled_bezier_points_are_the_bernstein_form_bit_for_bit():
     """Labels depend on the dense check's samples to the last bit (a dataset's content hash
-    must not move when the evaluation is compiled), so compare exactly, not approximately."""
+    must not move when the evaluation is compiled), so compare exactly, not approximately.
+    The reference is scalar Python arithmetic (libm's pow), not numpy: numpy's AVX-512
+    `power` loop is not correctly rounded, so a numpy reference would depend on the CPU."""
     rng = np.random.default_rng(0)
     for segments in (1, 2, 7, 30):
         control = rng.normal(size=(segments, 4, 5)) * 3
         s = np.concatenate([rng.uniform(-0.5, segments + 0.5, 500), np.arange(segments + 1)])
-        k = np.minimum(np.clip(s, 0, segments).astype(int), segments - 1)
-        u = (np.clip(s, 0, segments) - k)[:, None]
-        c = control[k]
-        textbook = ((1 - u) ** 3) * c[:, 0] + 3 * ((1 - u) ** 2) * u * c[:, 1] + 3 * (1 - u) * u**2 * c[:, 2] + u**3 * c[:, 3]
+        textbook = np.empty((len(s), 5))
+        for n, x in enumerate(s.tolist()):
+            x = min(max(x, 0.0), float(segments))
+            k = min(int(x), segments - 1)
+            u = x - k
+            a = 1.0 - u
+            b = (math.pow(a, 3.0), 3.0 * (a * a) * u, 3.0 * a * (u * u), math.pow(u, 3.0))
+            c = control[k].tolist()
+            textbook[n] = [b[0] * c[0][d] + b[1] * c[1][d] + b[2] * c[2][d] + b[3] * c[3][d] for d in range(5)]
         assert np.array_equal(BezierPath(control)(s), textbook)
         assert BezierPath(control)(s.reshape(-1, 1)).shape == (len(s), 1, 5)
