@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from cograsp_ms.cli_args import OneLineParser, finite_float, integer
 from cograsp_ms.errors import InputError
 from cograsp_ms.specs import SpecError
 from cograsp_ms.writing import check_output, json_text
@@ -17,12 +18,12 @@ def _add_scenario_flags(parser: argparse.ArgumentParser, pair: bool = False) -> 
     """Scenario flags; with `pair`, also the ordered candidate pair (I J) to plan or run."""
     parser.add_argument("--scene", required=True, help="shipped scene name or path to a scene .json")
     parser.add_argument("--object", required=True, help="shipped object name or path to an object .json")
-    parser.add_argument("--table", type=int, default=0, help="index of the table the object starts on")
+    parser.add_argument("--table", type=integer, default=0, help="index of the table the object starts on")
     yaw = parser.add_mutually_exclusive_group()
-    yaw.add_argument("--yaw", type=int, default=0, help="index into the scene's orientation grid over [-pi, pi)")
-    yaw.add_argument("--yaw-rad", type=float, default=None, help="object yaw in radians instead")
+    yaw.add_argument("--yaw", type=integer, default=0, help="index into the scene's orientation grid over [-pi, pi)")
+    yaw.add_argument("--yaw-rad", type=finite_float, default=None, help="object yaw in radians instead")
     if pair:
-        parser.add_argument("--pair", nargs=2, type=int, required=True, metavar=("I", "J"))
+        parser.add_argument("--pair", nargs=2, type=integer, required=True, metavar=("I", "J"))
 
 
 def _add_output(parser: argparse.ArgumentParser, flag: str, folder: bool = False, **kwargs) -> None:
@@ -199,7 +200,7 @@ def _demo(args) -> dict:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="cograsp", description=__doc__)
+    parser = OneLineParser(prog="cograsp", description=__doc__)
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
 
     show = sub.add_parser("show", help="overview picture and map-camera image of a scenario")
@@ -248,6 +249,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    from cograsp_ms import interrupts
+
+    interrupts.install()
     parser = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:

@@ -156,7 +156,7 @@ def load_policy(spec: str, model: str | Path | None = None, flag: str = "--polic
         raise InputError(f"{flag} {spec}: expected one of {', '.join(NAMES)} or MODULE:CLASS")
     try:
         policy = getattr(importlib.import_module(module), cls)()
-    except Exception as err:  # an import error, a missing class, a failing constructor: all the user's input
+    except (Exception, SystemExit) as err:  # an import error, a missing class, a failing or exiting constructor: the user's input
         raise InputError(f"{flag} {spec}: cannot make the policy ({type(err).__name__}: {err})") from None
     if not callable(getattr(policy, "order", None)) or not isinstance(getattr(policy, "name", None), str):
         raise InputError(f"{flag} {spec}: a pair policy needs a `name` string and an `order(query)` method")

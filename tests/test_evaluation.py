@@ -70,6 +70,82 @@ def test_protocol_stops_at_first_physical_success_and_counts_planner_calls():
     assert episode["seconds_to_success"] >= 2.0  # two executions of a second each
 
 
+class Scripted:
+    """A user's policy that returns (or raises) whatever it was given."""
+
+    name = "scripted"
+
+    def __init__(self, result=None, sleep=0.0):
+        self.result, self.sleep = result, sleep
+
+    def order(self, query):
+        import time
+
+        time.sleep(self.sleep)
+        if isinstance(self.result, BaseException):
+            raise self.result
+        return self.result
+
+
+def _never_executed(i, j, plan):
+    raise AssertionError("a policy error must end the episode before any execution")
+
+
+@pytest.mark.parametrize("result, says", [
+    (RuntimeError("boom"), "RuntimeError: boom"), (SystemExit(3), "SystemExit: 3"), (KeyboardInterrupt(), "KeyboardInterrupt"),
+    ([(0, 999)], "not two different candidates of 0..5"), ([(0, 0)], "not two different candidates"),
+    ([("a", "b")], "two integer candidate indices"), ([(0, 1, 2)], "two integer candidate indices"), ([None], "got None"),
+    (None, "TypeError"), (7, "TypeError"), ([(0.5, 1.9)], "two integer candidate indices"), ([(True, 3)], "two integer"),
+])  # fmt: skip
+def test_whatever_a_policy_does_wrong_is_recorded_as_its_policy_error(result, says):
+    episode = run_episode(query(), Scripted(result), attempts=3, execute=_never_executed)
+    assert episode["success"] is False and episode["attempts"] == [] and says in episode["policy_error"]
+    assert episode["policy_error"].startswith("policy scripted:") and "\n" not in episode["policy_error"]
+
+
+def test_a_policy_over_its_time_limit_is_stopped_and_a_numpy_pair_is_fine():
+    import numpy as np
+
+    episode = run_episode(query(), Scripted([(0, 2)], sleep=5.0), attempts=1, execute=_never_executed, timeout=0.3)
+    assert "took longer than its time limit" in episode["policy_error"] and episode["seconds"] < 1.0
+    fine = run_episode(query(), Scripted([(np.int64(0), np.int32(2))]), attempts=1, execute=_never_executed, timeout=5)
+    assert fine["policy_error"] is None and fine["attempts"][0]["pair"] == [0, 2]  # (0, 2) is not plannable: never executed
+
+
+def test_a_real_ctrl_c_inside_a_policy_still_ends_the_run(monkeypatch):
+    from cograsp_ms import interrupts
+
+    monkeypatch.setattr(interrupts, "_received", True)
+    with pytest.raises(KeyboardInterrupt):
+        run_episode(query(), Scripted(KeyboardInterrupt()), attempts=1, execute=_never_executed)
+
+
+class Misbehaving:
+    """Raises in the split's first scenario, returns an out-of-range pair in the second."""
+
+    name = "misbehaving"
+
+    def order(self, query):
+        if query.seed[1] == 0:
+            raise ValueError("cannot rank this one")
+        return [(0, 10**6)]
+
+
+def test_policy_errors_are_recorded_and_counted_while_the_other_policies_complete(tmp_path, capsys):
+    args = ["evaluate", "--split", "smoke", "--limit", "2", "--k", "1", "--policy", "test_evaluation:Misbehaving",
+            "--baselines", "random", "--out", str(tmp_path), "--json"]  # fmt: skip
+    assert main(args) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    errors = result["policy_errors"]["misbehaving"]
+    assert [e["scenario"] for e in errors] == ["lab/lab_bar/t0/y0of24", "lab/lab_bar/t0/y6of24"]
+    assert "ValueError: cannot rank this one" in errors[0]["error"] and "not two different candidates" in errors[1]["error"]
+    assert result["policies"]["misbehaving"]["intervals"]["top1"] == {"rate": 0.0, "k": 0, "n": 2, "ci95": [0.0, pytest.approx(0.6576, abs=1e-4)]}
+    episodes = read_episodes(tmp_path / "episodes.jsonl")[1]
+    random = [e for e in episodes if e["policy"] == "random"]
+    assert len(random) == 2 and all(e["policy_error"] is None for e in random) and random[0]["success"]
+    assert "Policy misbehaving failed in 2 scenario(s)" in (tmp_path / "report.md").read_text()
+
+
 def test_episode_store_resumes_after_a_cut_line_and_refuses_other_settings(tmp_path):
     path = tmp_path / "episodes.jsonl"
     store = EpisodeStore(path, {"seed": 0}, {"git_commit": None})
@@ -84,10 +160,11 @@ def test_episode_store_resumes_after_a_cut_line_and_refuses_other_settings(tmp_p
         EpisodeStore(path, {"seed": 1}, {})
 
 
-def test_bad_policy_exits_2_before_work(capsys):
-    assert main(["evaluate", "--split", "smoke", "--policy", "no_such_module:Policy", "--json"]) == 2
+@pytest.mark.parametrize("spec", ["no_such_module:Policy", "builtins:exit"])
+def test_bad_policy_exits_2_before_work(capsys, spec):
+    assert main(["evaluate", "--split", "smoke", "--policy", spec, "--json"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and "--policy no_such_module:Policy" in err[0]
+    assert len(err) == 1 and f"--policy {spec}" in err[0]
     with pytest.raises(InputError, match="--baselines"):
         load_policy("random:", flag="--baselines")
 

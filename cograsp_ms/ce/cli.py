@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
+from cograsp_ms.cli_args import positive_int, seed
 from cograsp_ms.progress import terminal_progress
 
 
@@ -12,19 +13,19 @@ def add_parsers(sub, add_output) -> None:
     train = sub.add_parser("train", help="train the CE model on a dataset file (paper, Sec. III; 70/20/10 split under --protocol)")
     train.add_argument("--data", required=True, help="dataset .h5 written by `cograsp generate`")
     add_output(train, "--out", folder=True, required=True, help="run folder: model.pt, last.pt, metrics.csv, curves.png, run.json")
-    train.add_argument("--epochs", type=int, default=None, help="default: the paper's 83")
-    train.add_argument("--seed", type=int, default=None, help="initialisation and sampling seed (default 0)")
+    train.add_argument("--epochs", type=positive_int, default=None, help="default: the paper's 83")
+    train.add_argument("--seed", type=seed, default=None, help="initialisation and sampling seed (default 0)")
     add_split_arguments(train)
     train.add_argument("--map-encoder", choices=("frozen", "scratch"), default=None,
                        help="frozen ResNet18 conv blocks (paper; default) or trained end to end")  # fmt: skip
     train.add_argument("--map-encoder-weights", default=None, help="torchvision ResNet18 state dict for the frozen encoder")
-    train.add_argument("--threads", type=int, default=None, help="torch threads (part of what makes a run reproducible; default 1)")
+    train.add_argument("--threads", type=positive_int, default=None, help="torch threads (part of what makes a run reproducible; default 1)")
     train.set_defaults(handler=_train)
 
     pretrain = sub.add_parser("pretrain-map", help="self-made ResNet18 pretraining: predict occupancy rasters from rendered maps")
     pretrain.add_argument("--data", required=True, help="dataset .h5 (only its training scenarios are used)")
     add_output(pretrain, "--out", required=True, help="ResNet18 state dict (.pt) for --map-encoder-weights")
-    pretrain.add_argument("--epochs", type=int, default=None)
+    pretrain.add_argument("--epochs", type=positive_int, default=None)
     add_split_arguments(pretrain)
     pretrain.set_defaults(handler=_pretrain)
 
@@ -50,7 +51,7 @@ def add_split_arguments(parser) -> None:
     parser.add_argument("--protocol", choices=PROTOCOLS, default=None,
                         help="how the 70/20/10 split holds scenarios out: twin-free (default: no twin or 15° yaw neighbour of a held-out "
                              "scenario in training), unseen-table (whole tables held out) or paper (random by scenario, with twins)")  # fmt: skip
-    parser.add_argument("--split-seed", type=int, default=None, help="seed of the split (default 0)")
+    parser.add_argument("--split-seed", type=seed, default=None, help="seed of the split (default 0)")
 
 
 def _overrides(args, names) -> dict:

@@ -3,29 +3,25 @@ cograsp_ms/cli.py adds them beside the others)."""
 
 from __future__ import annotations
 
-import argparse
 import os
 
+from cograsp_ms.cli_args import bounded_int, positive_int, seed
 from cograsp_ms.progress import terminal_progress
 
-
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
+MAP_SIZE_MAX = 2048
+"""Largest map image `generate` renders (12 MB of RGB per scenario; the CE model reads 224)."""
 
 
 def add_parsers(sub, add_output) -> None:
     generate = sub.add_parser("generate", help="dataset of a split: rendered maps, candidates and labels of every pair (HDF5)")
     generate.add_argument("--split", required=True, help="shipped split name (train, generalization, lab, smoke) or a split .json")
     add_output(generate, "--out", required=True, help="HDF5 file to write; a run killed before the end resumes with the same command")
-    generate.add_argument("--workers", type=_positive, default=os.cpu_count() or 1, help="labelling processes (default: the core count)")
+    generate.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="labelling processes (default: the core count)")
     generate.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
                           help="run on Ray: a local instance, or join the cluster at ADDRESS")  # fmt: skip
-    generate.add_argument("--limit", type=_positive, default=None, help="only the first N scenarios of the split")
-    generate.add_argument("--seed", type=int, default=0)
-    generate.add_argument("--map-size", type=_positive, default=224, help="side of the map image in pixels (default 224)")
+    generate.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
+    generate.add_argument("--seed", type=seed, default=0, help="seed of the map renders (default 0)")
+    generate.add_argument("--map-size", type=bounded_int(MAP_SIZE_MAX, "a map size"), default=224, help="side of the map image in pixels (default 224)")
     generate.add_argument("--overwrite", action="store_true", help="replace a file or unfinished run of other settings at --out")
     generate.set_defaults(handler=_generate)
 

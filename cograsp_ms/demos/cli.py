@@ -6,17 +6,12 @@ from __future__ import annotations
 import argparse
 import os
 
+from cograsp_ms.cli_args import positive_int, seed
 from cograsp_ms.progress import terminal_progress
 
 MODES = ("state", "state_dict", "none", "sensor_data", "pointcloud", "rgbd")
 TEXTURES = ("rgb", "depth", "segmentation", "position", "normal", "albedo")
 
-
-def _positive(text: str) -> int:
-    value = int(text)
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"expected a positive integer, got {value}")
-    return value
 
 
 def _obs_mode(text: str) -> str:
@@ -33,14 +28,14 @@ def add_parsers(sub, add_output) -> None:
     add_output(demos, "--out", folder=True, required=True, help="folder for trajectory.h5/.json; a killed run resumes with the same command")
     demos.add_argument("--policy", default="random", help="pair policy: random (default, seeded), ce, brute_force, oracle, or MODULE:CLASS")
     demos.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled one)")
-    demos.add_argument("--per-scenario", type=_positive, default=1, help="the first N pairs of the policy's order that the planner can "
+    demos.add_argument("--per-scenario", type=positive_int, default=1, help="the first N pairs of the policy's order that the planner can "
                        "carry are executed, per scenario (default 1)")  # fmt: skip
     demos.add_argument("--obs-mode", type=_obs_mode, default="state", help="observations stored while recording (default state; "
                        "replay converts to any other)")  # fmt: skip
-    demos.add_argument("--map-size", type=_positive, default=224, help="side of the map camera image in pixels (default 224)")
-    demos.add_argument("--limit", type=_positive, default=None, help="only the first N scenarios of the split")
-    demos.add_argument("--workers", type=_positive, default=os.cpu_count() or 1, help="recording processes (default: the core count)")
-    demos.add_argument("--seed", type=int, default=0, help="seeds the pair order and the episodes' reset seeds")
+    demos.add_argument("--map-size", type=positive_int, default=224, help="side of the map camera image in pixels (default 224)")
+    demos.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
+    demos.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="recording processes (default: the core count)")
+    demos.add_argument("--seed", type=seed, default=0, help="seeds the pair order and the episodes' reset seeds")
     demos.add_argument("--keep-failed", action="store_true", help="also write failed episodes (failed.h5/.json, each with its reason)")
     demos.add_argument("--overwrite", action="store_true", help="replace files or an unfinished run of other settings at --out")
     demos.set_defaults(handler=_demos)
@@ -51,9 +46,9 @@ def add_parsers(sub, add_output) -> None:
     how = replay.add_mutually_exclusive_group()
     how.add_argument("--use-env-states", action="store_true", help="set every recorded env state (exact); default: replay the actions")
     how.add_argument("--use-first-env-state", action="store_true", help="set the first recorded env state, then replay the actions")
-    replay.add_argument("--count", type=_positive, default=None, help="only the first N episodes")
-    replay.add_argument("--map-size", type=_positive, default=None, help="map camera image side in pixels (default: the file's)")
-    replay.add_argument("--wrist-size", type=_positive, default=None, help="wrist camera image side in pixels (default 128)")
+    replay.add_argument("--count", type=positive_int, default=None, help="only the first N episodes")
+    replay.add_argument("--map-size", type=positive_int, default=None, help="map camera image side in pixels (default: the file's)")
+    replay.add_argument("--wrist-size", type=positive_int, default=None, help="wrist camera image side in pixels (default 128)")
     replay.set_defaults(handler=_replay)
 
 

@@ -13,9 +13,14 @@ the episode, env creation included), which a machine shared with other jobs dist
 
 from __future__ import annotations
 
+import numbers
+import signal
+import threading
 import time
+from contextlib import contextmanager
 from typing import Callable
 
+from cograsp_ms import interrupts
 from cograsp_ms.reasons import Reason
 
 EXECUTION_FIELDS = ("task_success", "step_failure", "max_slip_m", "reach_min_m", "reach_max_m", "final_pos_err_m",
@@ -23,20 +28,31 @@ EXECUTION_FIELDS = ("task_success", "step_failure", "max_slip_m", "reach_min_m",
 """What an attempt keeps of an ExecutionResult (the rest is in the executor's own JSON)."""
 
 
-def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
+def run_episode(query, policy, attempts: int, execute: Callable, timeout: float | None = None) -> dict:
     """The attempts of `policy` on `query`'s scenario, as one JSON-able episode.
 
     `execute(i, j, plan)` runs a planned pair and returns (ExecutionResult-like with
-    `success`, `reason`, `wall_seconds` and `to_json()`, video path or None)."""
+    `success`, `reason`, `wall_seconds` and `to_json()`, video path or None). The policy is
+    untrusted: anything it raises (SystemExit and KeyboardInterrupt included, unless a real
+    Ctrl-C came), a pair that is not two distinct candidate indices, or more than `timeout`
+    seconds of its own time ends the episode with `policy_error` set, a failure."""
     m = len(query.candidates)
-    pairs, elapsed, out, cpu = _lazy(policy, query), 0.0, [], time.process_time()
+    pairs, elapsed, out, cpu, error, budget = _lazy(policy, query), 0.0, [], time.process_time(), None, timeout
     while len(out) < attempts:
         start, rendering = time.perf_counter(), query.observation_seconds
-        pair = next(pairs, None)
-        policy_s = time.perf_counter() - start - (query.observation_seconds - rendering)
-        if pair is None:
+        try:
+            with time_limit(budget, f"policy {policy.name}"):
+                pair = next(pairs, _END)
+            i, j = _checked(pair, m, policy.name) if pair is not _END else (None, None)
+        except BaseException as err:  # noqa: B036 - the policy's failure is a result; a real Ctrl-C is not
+            if isinstance(err, KeyboardInterrupt) and interrupts.received():
+                raise
+            error = str(err) if isinstance(err, PolicyError) else f"policy {policy.name}: {type(err).__name__}: {_short(str(err), 300)}"
             break
-        i, j = _checked(pair, m, policy.name)
+        policy_s = time.perf_counter() - start - (query.observation_seconds - rendering)
+        budget = None if budget is None else budget - policy_s
+        if pair is _END:
+            break
         start = time.perf_counter()
         plan, planned = query.plan(i, j)
         plan_s = time.perf_counter() - start
@@ -58,7 +74,7 @@ def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
             break
     first = next((n for n, a in enumerate(out, 1) if a["success"]), None)
     return {
-        "policy": policy.name, "m": m, "attempts": out, "success": first is not None, "first_success": first,
+        "policy": policy.name, "m": m, "attempts": out, "success": first is not None, "first_success": first, "policy_error": error,
         "planner_calls_to_success": out[first - 1]["planner_calls"] if first else None,
         "seconds_to_success": out[first - 1]["elapsed_s"] if first else None,
         "cpu_seconds_to_success": out[first - 1]["elapsed_cpu_s"] if first else None,
@@ -66,16 +82,62 @@ def run_episode(query, policy, attempts: int, execute: Callable) -> dict:
     }  # fmt: skip
 
 
+_END = object()
+
+
 def _lazy(policy, query):
     """The policy's order, computed at the first `next` (so its time counts as the policy's)."""
     yield from policy.order(query)
 
 
+class PolicyError(Exception):
+    """What a policy did wrong, worded for the episode record."""
+
+
 def _checked(pair, m: int, name: str) -> tuple[int, int]:
+    """Two distinct candidate indices in range, as ints; integral values only (0.5 is not 0)."""
     try:
-        i, j = (int(v) for v in pair)
-    except (TypeError, ValueError):
-        raise ValueError(f"policy {name}: expected a pair of candidate indices, got {pair!r}") from None
+        values = list(pair)
+    except TypeError:
+        values = None
+    if values is None or len(values) != 2 or not all(isinstance(v, numbers.Integral) and not isinstance(v, bool) for v in values):
+        raise PolicyError(f"policy {name}: expected a pair of two integer candidate indices, got {_short(pair)}")
+    i, j = (int(v) for v in values)
     if not (0 <= i < m and 0 <= j < m) or i == j:
-        raise ValueError(f"policy {name}: pair {pair!r} is not two different candidates of 0..{m - 1}")
+        raise PolicyError(f"policy {name}: pair {_short(pair)} is not two different candidates of 0..{m - 1}")
     return i, j
+
+
+def _short(value, limit: int = 80) -> str:
+    """One line of at most `limit` characters (a repr unless `value` is a string)."""
+    text = " ".join((value if isinstance(value, str) else repr(value)).split())
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+class _Timeout(BaseException):
+    """Raised into the policy's code when its time is up (BaseException: a policy's own
+    `except Exception` does not swallow it)."""
+
+
+@contextmanager
+def time_limit(seconds: float | None, what: str):
+    """Stop the enclosed code after `seconds` of wall time with a PolicyError naming `what`
+    (SIGALRM; the main thread only: elsewhere, and with None, no limit)."""
+    if seconds is None or threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    if seconds <= 0:
+        raise PolicyError(f"{what}: used up its time limit for this scenario")
+
+    def expire(signum, frame):
+        raise _Timeout
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    except _Timeout:
+        raise PolicyError(f"{what}: took longer than its time limit for this scenario") from None
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)

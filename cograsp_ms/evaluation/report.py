@@ -47,6 +47,8 @@ def summarise(episodes: list[dict], names: list[str], ks: list[int]) -> dict:
     out["agreement"] = agreement(episodes)
     out["reasons"] = {n: dict(Counter(_failure(a) for e in eps for a in e["attempts"] if not a["success"]).most_common()) for n, eps in by_policy.items()}
     out["cost_to_success"] = cost_to_success(by_policy)
+    out["policy_errors"] = {n: [{"scenario": e["scenario"], "error": e["policy_error"]} for e in eps if e.get("policy_error")]
+                            for n, eps in by_policy.items()}  # fmt: skip
     return out
 
 
@@ -119,6 +121,9 @@ def write_report(out_dir: str | Path, summary: dict, episodes: list[dict], title
     lines += ["", "With n of N and the Wilson 95 % interval:", "", "| policy | " + " | ".join(f"success@{k}" for k in ks) + " |",
               "|---" * (len(ks) + 1) + "|"]  # fmt: skip
     lines += [f"| {n} | " + " | ".join(format_rate(summary["policies"][n]["intervals"][f"top{k}"]) for k in ks) + " |" for n in names]
+    errors = {n: v for n, v in summary["policy_errors"].items() if v}
+    for n, v in errors.items():
+        lines += ["", f"Policy {n} failed in {len(v)} scenario(s), counted as failures: " + "; ".join(f"{e['scenario']}: {e['error']}" for e in v[:5])]
     lines += ["", "## Planner calls and seconds to the first physical success", "",
               "On the scenarios where both policies succeeded; mean / median.", "",
               "| policy | scenarios | planner calls | wall seconds | CPU seconds |", "|---|---|---|---|---|"]  # fmt: skip

@@ -41,12 +41,16 @@ class EvaluationSettings:
     video_failures: bool = False
     """... or only its failed executions (every execution is filmed, successes deleted)."""
     video_size: tuple[int, int] = VIDEO_SIZE
+    policy_timeout: float | None = 60.0
+    """Seconds of its own time a user's MODULE:CLASS policy may take per scenario before it
+    is stopped with a `policy_error` (the built-in policies are the package's own code, and
+    the oracle's planning inside the policy is what it costs)."""
 
     def comparable(self, split) -> dict:
         """What must match for episodes to be pooled (the header of the episodes file)."""
         return {"split": split.name, "split_sha256": split.sha256, "policies": list(self.policies),
                 "model_sha256": file_sha256(self.model) if "ce" in self.policies else None,
-                "ks": list(self.ks), "seed": self.seed, "max_plans": self.max_plans}  # fmt: skip
+                "ks": list(self.ks), "seed": self.seed, "max_plans": self.max_plans, "policy_timeout": self.policy_timeout}  # fmt: skip
 
 
 _renderer = None
@@ -88,7 +92,7 @@ def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies:
             return result, path
 
         attempts = settings.max_plans if getattr(policy, "until_success", False) else max(settings.ks)
-        episode = run_episode(query, policy, attempts, execute)
+        episode = run_episode(query, policy, attempts, execute, settings.policy_timeout if ":" in spec else None)
         scene, obj = Path(entry.scene).stem, Path(entry.object).stem
         out.append({"index": index, "scenario": entry.key(), "scene": scene, "object": obj, "table": entry.table,
                     "yaw_index": entry.yaw_index, "spec": spec, **episode, "git_commit": code_info()["git_commit"]})  # fmt: skip

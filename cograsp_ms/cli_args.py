@@ -1,0 +1,84 @@
+"""Argument types and the parser of `cograsp`: every refusal is one line naming the flag.
+
+argparse prints its usage before an error (4-7 lines) and words type errors after the
+function's name ("invalid _positive value"); here a bad argument reads
+`cograsp generate: --limit: expected a positive integer, got '-1'` and exits with 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+SEED_MAX = 2**32 - 1
+"""numpy's legacy seeding and ManiSkill's reset seeds take 32-bit seeds."""
+
+
+class OneLineParser(argparse.ArgumentParser):
+    def error(self, message: str):
+        message = message[len("argument ") :] if message.startswith("argument ") else message
+        sys.stderr.write(f"{self.prog}: {' '.join(message.split())}\n")
+        sys.exit(2)
+
+
+def _integer(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+
+
+def integer(text: str) -> int:
+    return _integer(text)
+
+
+def positive_int(text: str) -> int:
+    value = _integer(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected a positive integer, got {text!r}")
+    return value
+
+
+def non_negative_int(text: str) -> int:
+    value = _integer(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
+    return value
+
+
+def seed(text: str) -> int:
+    value = _integer(text)
+    if not 0 <= value <= SEED_MAX:
+        raise argparse.ArgumentTypeError(f"expected a seed in 0..{SEED_MAX}, got {text!r}")
+    return value
+
+
+def finite_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        value = math.nan
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a positive number, got {text!r}")
+    return value
+
+
+def bounded_int(maximum: int, what: str):
+    """A positive integer at most `maximum` (e.g. a map size the renderer can make)."""
+
+    def parse(text: str) -> int:
+        value = positive_int(text)
+        if value > maximum:
+            raise argparse.ArgumentTypeError(f"expected {what} of at most {maximum}, got {text!r}")
+        return value
+
+    parse.__name__ = f"at_most_{maximum}"
+    return parse
