@@ -155,3 +155,44 @@ def test_labels_do_not_depend_on_numpys_cpu_dispatch(tmp_path):
         assert done.returncode == 0, done.stderr[-2000:]
         hashes.add(json.loads(done.stdout.strip().splitlines()[-1])["content_sha256"])
     assert len(hashes) == 1
+
+
+def _damaged_copies(source, folder):
+    """(one group deleted, bytes of one record's candidates flipped, only the attributes)."""
+    import shutil
+
+    deleted, flipped, bare = folder / "deleted.h5", folder / "flipped.h5", folder / "bare.h5"
+    for path in (deleted, flipped):
+        shutil.copy(source, path)
+    with h5py.File(deleted, "a") as f:
+        del f["scenarios"]["000002"]
+    with h5py.File(flipped, "r") as f:
+        offset = f["scenarios"]["000001"]["G"].id.get_offset()  # contiguous, uncompressed: damage reads back silently
+    with open(flipped, "r+b") as fh:
+        fh.seek(offset + 8)
+        fh.write(bytes(b ^ 0xFF for b in fh.read(4)))
+    with h5py.File(source, "r") as f, h5py.File(bare, "w") as g:
+        g.attrs.update(f.attrs)
+    return {"deleted": (deleted, "scenario group 000002 is missing"), "flipped": (flipped, "000001 does not match its checksum"),
+            "bare": (bare, "no scenarios group")}  # fmt: skip
+
+
+def test_damaged_datasets_are_refused_in_one_line_by_every_reader(smoke_file, tmp_path, capsys):
+    from cograsp_ms.cli import main
+    from cograsp_ms.paths import ASSET_DIR
+
+    path, reference = smoke_file
+    assert main(["dataset-info", str(path), "--verify", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["verified"] is True
+    model = str(ASSET_DIR / "models" / "ce_train_quarter.pt")
+    for kind, (damaged, says) in _damaged_copies(path, tmp_path).items():
+        before = sorted(p.name for p in tmp_path.iterdir())
+        for argv in (["dataset-info", str(damaged), "--verify"], ["train", "--data", str(damaged), "--out", str(tmp_path / "run")],
+                     ["evaluate-model", "--data", str(damaged), "--model", model, "--split", "all"],
+                     ["pretrain-map", "--data", str(damaged), "--out", str(tmp_path / "enc.pt")]):  # fmt: skip
+            assert main(argv) == 2, (kind, argv)
+            err = capsys.readouterr().err.strip().splitlines()
+            assert len(err) == 1 and str(damaged) in err[0] and says in err[0], (kind, argv, err)
+        assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
+    # without --verify the cheap checks still catch a missing group
+    assert main(["dataset-info", str(tmp_path / "deleted.h5")]) == 2 and "damaged dataset" in capsys.readouterr().err

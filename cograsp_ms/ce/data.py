@@ -15,15 +15,16 @@ import torch
 from cograsp_ms.ce.inputs import prepare
 from cograsp_ms.ce.protocols import split
 from cograsp_ms.dataset.identity import dataset_identities
-from cograsp_ms.dataset.store import read_attrs
+from cograsp_ms.dataset.store import verify
 from cograsp_ms.dataset.torch_data import ScenarioDataset
 
 SPLITS = ("train", "val", "test", "all")
 
 
 def dataset_sha256(path: str | Path) -> str:
-    """The file's `content_sha256` attribute (a SpecError if it is not a dataset)."""
-    return str(read_attrs(Path(path))["content_sha256"])
+    """The file's `content_sha256`, verified against its records (store.verify): a
+    SpecError naming the file if it is not a dataset or is damaged."""
+    return verify(Path(path))
 
 
 def split_indices(path: str | Path, config) -> dict:

@@ -72,6 +72,7 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
     """Pretrain, write the state dict to out_path (and out_path + .json); returns the summary.
     `progress(epoch, done, total)` is called after every batch."""
     start = time.perf_counter()
+    sha = dataset_sha256(data_path)  # first: a damaged or foreign file is refused before any work
     threads = torch.get_num_threads()
     torch.set_num_threads(config.threads)
     try:
@@ -111,7 +112,7 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
                "train_scenarios": len(train_idx), "seconds": time.perf_counter() - start}  # fmt: skip
     identities = dataset_identities(data_path)
     write_json_atomic(sidecar(out_path), {**summary, "config": config.to_dict(), "data": str(data_path),
-                      "data_sha256": dataset_sha256(data_path), "trained_on": [identities[k].to_list() for k in train_idx],
+                      "data_sha256": sha, "trained_on": [identities[k].to_list() for k in train_idx],
                       "provenance": provenance()})  # fmt: skip
     return summary
 

@@ -27,6 +27,7 @@ def add_parsers(sub, add_output) -> None:
 
     info = sub.add_parser("dataset-info", help="what a dataset file holds (counts, m, feasibility, reasons) and a contact sheet")
     info.add_argument("file", help="dataset .h5")
+    info.add_argument("--verify", action="store_true", help="check every scenario group against the file's content_sha256 (reads all records)")
     add_output(info, "--plot", help="PNG contact sheet: maps with their candidates and one feasible pair")
     info.set_defaults(handler=_dataset_info)
 
@@ -55,14 +56,15 @@ def _bar(desc: str, unit: str):
 def _dataset_info(args) -> dict:
     from cograsp_ms.dataset.info import contact_sheet, describe
 
-    summary = describe(args.file)
+    summary = describe(args.file, verify=args.verify)
     if args.plot:
         contact_sheet(args.file, args.plot)
     if not args.json:
         print(f"{args.file}: split {summary['split']}, {summary['scenarios']} scenarios "
               f"({summary['physical_scenarios'] if summary['physical_scenarios'] is not None else 'unknown'} physically distinct), m {summary['m_min']}-{summary['m_max']} "
               f"(median {summary['m_median']:g}), {summary['feasible_fraction']:.1%} of pairs feasible, "
-              f"{summary['scenarios_without_feasible_pair']} scenarios without a feasible pair")  # fmt: skip
+              f"{summary['scenarios_without_feasible_pair']} scenarios without a feasible pair"
+              f"{'; every record matches its content_sha256' if summary['verified'] else ''}")  # fmt: skip
         for reason, count in sorted(summary["reasons"].items(), key=lambda kv: -kv[1]):
             print(f"  {reason:24s} {count}")
     return summary

@@ -72,7 +72,7 @@ def generate(split: Split, out: str | Path, options: GenerateOptions, progress=N
 
 
 def _existing(out: Path, ident: dict, start: float) -> dict:
-    attrs = store.read_attrs(out)
+    attrs = store.read_attrs(out, "; use --overwrite to replace it")
     theirs = {k: (json.loads(attrs[k]) if k == "planner_config" else attrs.get(k)) for k in ident}
     different = [k for k in ident if theirs[k] != ident[k]]
     if different:

@@ -11,27 +11,37 @@ import numpy as np
 from cograsp_ms.dataset import store
 from cograsp_ms.dataset.identity import dataset_identities, distinct_physical
 from cograsp_ms.errors import InputError
+from cograsp_ms.specs import SpecError
 
 
-def describe(path: str | Path) -> dict:
+def describe(path: str | Path, verify: bool = False) -> dict:
     """Counts, the m distribution, feasibility and the reasons histogram of a dataset, and
     how many physically distinct scenarios it holds (twins of a symmetric object count
     once; None when an object spec is not on this machine)."""
-    attrs = store.read_attrs(Path(path))
+    path = Path(path)
+    if verify:
+        store.verify(path)
+    attrs = store.read_attrs(path)
     names = json.loads(attrs["reason_names"])
     histogram = np.zeros(len(names), dtype=np.int64)
     ms, feasible, pairs, empty = [], 0, 0, 0
-    with h5py.File(path, "r") as f:
-        for key in f["scenarios"]:
-            g = f["scenarios"][key]
-            S, reason = g["S"][()], g["reason"][()]
-            m = len(S)
-            off_diagonal = ~np.eye(m, dtype=bool)
-            histogram += np.bincount(reason[off_diagonal].astype(np.int64), minlength=len(names))
-            ms.append(m)
-            feasible += int(S.sum())
-            pairs += m * (m - 1)
-            empty += int(not S.any())
+    try:
+        with h5py.File(path, "r") as f:
+            groups = [f["scenarios"][key] for key in f["scenarios"]] if "scenarios" in f else None
+            if groups is None or len(groups) != int(attrs["scenarios"]):
+                held = "no scenarios group" if groups is None else f"{len(groups)} scenario groups"
+                raise SpecError(f"{path}: damaged dataset: {held}, not the {attrs['scenarios']} it records")
+            for g in groups:
+                S, reason = g["S"][()], g["reason"][()]
+                m = len(S)
+                off_diagonal = ~np.eye(m, dtype=bool)
+                histogram += np.bincount(reason[off_diagonal].astype(np.int64), minlength=len(names))
+                ms.append(m)
+                feasible += int(S.sum())
+                pairs += m * (m - 1)
+                empty += int(not S.any())
+    except (OSError, KeyError) as err:
+        raise SpecError(f"{path}: damaged dataset ({type(err).__name__}: {' '.join(str(err).split())[:160]}); check it with --verify") from None
     ms = np.array(ms) if ms else np.zeros(1, dtype=int)
     try:
         physical = distinct_physical(dataset_identities(path))
@@ -41,7 +51,7 @@ def describe(path: str | Path) -> dict:
         "scenarios": int(attrs["scenarios"]), "physical_scenarios": physical, "split": attrs["split_name"], "content_sha256": attrs["content_sha256"],
         "m_min": int(ms.min()), "m_median": float(np.median(ms)), "m_max": int(ms.max()), "pairs": pairs,
         "feasible": feasible, "feasible_fraction": feasible / max(pairs, 1), "scenarios_without_feasible_pair": empty,
-        "reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n},
+        "reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n}, "verified": verify,
     }  # fmt: skip
 
 

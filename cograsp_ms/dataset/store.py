@@ -92,21 +92,63 @@ def assemble(journal: Journal, count: int, file_attrs: dict) -> str:
                     g.create_dataset(name, data=record[name], track_times=False, **options)
                 for key, value in attrs.items():
                     g.attrs[key] = value
+                g.attrs["sha256"] = content_sha256([record])
             for key, value in {**file_attrs, "content_sha256": digest.hexdigest(), "scenarios": count}.items():
                 f.attrs[key] = value if isinstance(value, (str, int, float)) else json.dumps(value)
     return digest.hexdigest()
 
 
-def read_attrs(path: Path) -> dict:
-    """The file attributes of a dataset, or a SpecError saying it is not one."""
+def read_attrs(path: Path, remedy: str = "") -> dict:
+    """The file attributes of a dataset, or a SpecError saying it is not one (`remedy`, e.g.
+    "; use --overwrite to replace it", for the commands that can)."""
     try:
         with h5py.File(path, "r") as f:
             attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     except (OSError, ValueError) as err:
-        raise SpecError(f"{path}: not a readable CoGrasp-MS dataset ({err}); use --overwrite to replace it") from None
+        where = "a folder, not a dataset file" if Path(path).is_dir() else " ".join(str(err).split())[:160]
+        raise SpecError(f"{path}: not a readable CoGrasp-MS dataset ({where}){remedy}") from None
     if attrs.get("format") != "cograsp-ms-dataset":
-        raise SpecError(f"{path}: not a CoGrasp-MS dataset (no 'format' attribute); use --overwrite to replace it")
+        raise SpecError(f"{path}: not a CoGrasp-MS dataset (no 'format' attribute){remedy}")
+    for key in ("content_sha256", "scenarios", "reason_names", "planner_config"):
+        if key not in attrs:
+            raise SpecError(f"{path}: damaged dataset: no {key!r} attribute{remedy}")
     return attrs
+
+
+def verify(path: Path) -> str:
+    """The dataset's content_sha256 after checking that its scenario groups hash to it (and
+    each to its own `sha256`, where the file has them): a SpecError naming the file and the
+    first damaged or missing group otherwise. Reads every record once."""
+    attrs = read_attrs(path)
+    digest = hashlib.sha256()
+    try:
+        with h5py.File(path, "r") as f:
+            if "scenarios" not in f:
+                raise SpecError(f"{path}: damaged dataset: no scenarios group (only its attributes)")
+            group, count = f["scenarios"], int(attrs.get("scenarios", -1))
+            names = sorted(group)
+            if names != [f"{i:06d}" for i in range(count)]:
+                missing = sorted(set(f"{i:06d}" for i in range(max(count, 0))) - set(names))
+                what = f"scenario group {missing[0]} is missing" if missing else f"{len(names)} scenario groups, not the {count} it records"
+                raise SpecError(f"{path}: damaged dataset: {what}")
+            for name in names:
+                record = _read_group(path, group, name)
+                _update(digest, record)
+                stored = group[name].attrs.get("sha256")
+                if stored is not None and stored != content_sha256([record]):
+                    raise SpecError(f"{path}: damaged dataset: scenario group {name} does not match its checksum")
+    except OSError as err:
+        raise SpecError(f"{path}: damaged dataset: {' '.join(str(err).split())[:160]}") from None
+    if digest.hexdigest() != attrs.get("content_sha256"):
+        raise SpecError(f"{path}: damaged dataset: its records do not hash to its content_sha256")
+    return str(attrs["content_sha256"])
+
+
+def _read_group(path: Path, group, name: str) -> dict:
+    try:
+        return {k: group[name][k][()] for k in HASHED}
+    except (KeyError, OSError, ValueError) as err:
+        raise SpecError(f"{path}: damaged dataset: scenario group {name} cannot be read ({type(err).__name__})") from None
 
 
 def reason_names() -> list[str]:
