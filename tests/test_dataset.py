@@ -8,6 +8,7 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import gymnasium as gym
 import h5py
@@ -126,19 +127,70 @@ def test_existing_file_of_another_run_or_corrupt_is_refused(smoke_file, tmp_path
     assert path.read_bytes() == before and corrupt.read_bytes() == b"not hdf5"
 
 
-def test_kill_minus_nine_then_resume_gives_the_same_file(smoke_file, tmp_path):
+def _descendants(pid: int) -> set[int]:
+    """Every process below `pid`, from /proc."""
+    parents = {}
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        parents.setdefault(int(fields[1]), []).append(int(stat.parent.name))
+    found, frontier = set(), [pid]
+    while frontier:
+        children = parents.get(frontier.pop(), [])
+        found.update(children)
+        frontier += children
+    return found
+
+
+def _running(pids) -> set[int]:
+    alive = set()
+    for pid in pids:
+        try:
+            state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+        except OSError:
+            continue
+        if state != "Z":
+            alive.add(pid)
+    return alive
+
+
+def _gone_within(pids, seconds: float) -> set[int]:
+    deadline = time.monotonic() + seconds
+    while _running(pids) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return _running(pids)
+
+
+@pytest.mark.parametrize("how", ["SIGKILL to the parent alone", "Ctrl-C"])
+def test_an_interrupted_or_killed_run_leaves_no_process_and_resumes_to_the_same_file(smoke_file, tmp_path, how):
+    """Its workers and the renderer end within 5 s of a Ctrl-C (exit 130) or of the parent's
+    death (SIGKILL, nothing sent to them), and the same command then finishes the file."""
     _, reference = smoke_file
-    out = tmp_path / "killed.h5"
-    cmd = [sys.executable, "-m", "cograsp_ms.cli", "generate", "--split", "smoke", "--out", str(out), "--workers", "2", "--json"]
-    victim = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
-    time.sleep(random.Random(os.getpid()).uniform(3.0, 10.0))
-    os.killpg(victim.pid, signal.SIGKILL)
-    victim.wait()
-    assert not out.exists() and (tmp_path / "killed.h5.partial").is_dir()  # killed mid-run
+    out = tmp_path / "run.h5"
+    cmd = [str(Path(sys.executable).parent / "cograsp"), "generate", "--split", "smoke", "--out", str(out), "--workers", "2", "--json"]
+    victim = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
+    journal = tmp_path / "run.h5.partial"
+    deadline = time.monotonic() + 300
+    while victim.poll() is None and not list(journal.glob("*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    time.sleep(random.Random(os.getpid()).uniform(0.0, 2.0))
+    workers = _descendants(victim.pid)
+    assert len(workers) >= 3 and victim.poll() is None  # two labellers and the renderer, mid-run
+    if how == "Ctrl-C":
+        os.kill(victim.pid, signal.SIGINT)
+        assert victim.wait(timeout=5) == 130 and victim.stderr.read().strip() == "cograsp generate: interrupted"
+    else:
+        os.kill(victim.pid, signal.SIGKILL)
+        victim.wait()
+    assert _gone_within(workers, 5.0) == set()
+    assert not out.exists() and journal.is_dir()
     done = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     assert json.loads(done.stdout.strip().splitlines()[-1])["content_sha256"] == reference["content_sha256"]
-    assert [p.name for p in tmp_path.iterdir()] == ["killed.h5"]
+    assert [p.name for p in tmp_path.iterdir()] == ["run.h5"]
 
 
 def test_labels_do_not_depend_on_numpys_cpu_dispatch(tmp_path):

@@ -10,9 +10,7 @@ renderer keeps up with many labellers.
 
 from __future__ import annotations
 
-import multiprocessing
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
-
+from cograsp_ms import worker_pool
 from cograsp_ms.dataset.record import MapRenderer, label_record
 
 _renderer: MapRenderer | None = None
@@ -28,8 +26,8 @@ def _render(entry, seed: int):
 
 
 class ProcessPool:
-    """`workers` labelling processes and one rendering process, started fresh (spawn):
-    a forked copy of a parent that has touched SAPIEN or numba threads is not safe."""
+    """`workers` labelling processes and one rendering process (worker_pool.py: spawned, and
+    gone with the run on a Ctrl-C, an error or the parent's death)."""
 
     name = "process pool"
 
@@ -40,20 +38,12 @@ class ProcessPool:
         pass
 
     def results(self, jobs: dict, config, map_size: int, seed: int):
-        context = multiprocessing.get_context("spawn")
-        labels = ProcessPoolExecutor(self.workers, mp_context=context)
-        maps = ProcessPoolExecutor(1, mp_context=context, initializer=_start_renderer, initargs=(map_size,))
-        try:
-            pending = {labels.submit(label_record, entry, config): (i, "label") for i, entry in jobs.items()}
-            pending.update({maps.submit(_render, entry, seed): (i, "map") for i, entry in jobs.items()})
-            while pending:
-                done, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for future in done:
-                    index, kind = pending.pop(future)
-                    yield index, kind, future.result()
-        finally:
-            for executor in (labels, maps):
-                executor.shutdown(wait=False, cancel_futures=True)
+        labels = worker_pool.start(self.workers)
+        maps = worker_pool.start(1, initializer=_start_renderer, initargs=(map_size,))
+        pending = {labels.submit(label_record, entry, config): (i, "label") for i, entry in jobs.items()}
+        pending.update({maps.submit(_render, entry, seed): (i, "map") for i, entry in jobs.items()})
+        for (index, kind), payload in worker_pool.as_finished(pending, [labels, maps]):
+            yield index, kind, payload
 
 
 class _RenderActor:

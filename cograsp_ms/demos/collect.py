@@ -14,13 +14,12 @@ from __future__ import annotations
 import json
 import time
 from collections import Counter
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
 
-from cograsp_ms import __version__
+from cograsp_ms import __version__, worker_pool
 from cograsp_ms.dataset.splits import Split
 from cograsp_ms.dataset.store import settings_difference
 from cograsp_ms.demos import episode
@@ -143,17 +142,9 @@ def _results(entries, options: DemoOptions, journal: Journal):
         for index, entry in enumerate(entries):
             yield index, run_scenario(index, entry, options, journal)
         return
-    import multiprocessing
-
-    pool = ProcessPoolExecutor(options.workers, mp_context=multiprocessing.get_context("spawn"))
-    try:
-        pending = {pool.submit(run_scenario, index, entry, options, journal): index for index, entry in enumerate(entries)}
-        while pending:
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                yield pending.pop(future), future.result()
-    finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+    pool = worker_pool.start(options.workers)
+    pending = {pool.submit(run_scenario, index, entry, options, journal): index for index, entry in enumerate(entries)}
+    yield from worker_pool.as_finished(pending, [pool])
 
 
 def _assemble(out: Path, split: Split, entries, options: DemoOptions, ident: dict, journal: Journal, results) -> None:

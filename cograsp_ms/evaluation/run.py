@@ -9,14 +9,13 @@ store (episodes.py) in whatever order workers finish them and skips the ones on 
 
 from __future__ import annotations
 
-import multiprocessing
 import os
 import time
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import asdict, dataclass
 from functools import lru_cache
 from pathlib import Path
 
+from cograsp_ms import worker_pool
 from cograsp_ms.evaluation.episodes import EpisodeStore
 from cograsp_ms.evaluation.protocol import run_episode
 from cograsp_ms.provenance import code_info, file_sha256, provenance
@@ -132,12 +131,7 @@ def _results(split, jobs: dict, settings, workers: int):
         for i, specs in jobs.items():
             yield evaluate_scenario(i, split.scenarios[i], settings, specs)
         return
-    pool = ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"))
-    try:
-        pending = {pool.submit(evaluate_scenario, i, split.scenarios[i], settings, specs) for i, specs in jobs.items()}
-        while pending:
-            done, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                yield future.result()
-    finally:
-        pool.shutdown(wait=False, cancel_futures=True)
+    pool = worker_pool.start(workers)
+    pending = {pool.submit(evaluate_scenario, i, split.scenarios[i], settings, specs): i for i, specs in jobs.items()}
+    for _, episodes in worker_pool.as_finished(pending, [pool]):
+        yield episodes
