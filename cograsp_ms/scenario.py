@@ -58,6 +58,21 @@ class Scenario:
             if not self.base_is_free(pose):
                 raise SpecError(f"{self.scene.source}: parking[{i}]: robot footprint collides with a wall, table or the object")
 
+    def validate_every_yaw(self) -> bool:
+        """`validate()` at this yaw; True when it then holds at every yaw too: the disc the
+        object sweeps about its table centre is clear of the walls and of every parking
+        footprint, so nothing the yaw changes can fail (a split validates a (scene, object,
+        table) once instead of each of its scenarios). False: check each yaw itself."""
+        self.validate()
+        x, y, _ = self.start_pose
+        radius = float(np.hypot(*np.asarray(self.obj.polygon).T).max())
+        segments = 16
+        disc = Point(x, y).buffer(radius / math.cos(math.pi / (4 * segments)), quad_segs=segments)  # circumscribed polygon
+        if disc.intersects(self.walls):
+            return False
+        feet = [robot_model.footprint_polygon(pose) for pose in self.scene.parking]
+        return not any(disc.intersects(foot) for foot in feet)
+
     def _check_table_heights(self) -> None:
         """Carried by its tallest-standing handle at the carry height, the object's
         underside clears every table by TABLE_CLEARANCE; a table that is too tall is the

@@ -45,6 +45,7 @@ def test_shipped_splits_have_the_papers_sizes():
         ({"scenes": ["lab"], "objects": ["mine.json"]}, r"mine\.json: file not found"),
         ({"scenes": ["lab"], "objects": ["lab_bar"], "yaws": 24, "yaw_indices": [24]}, r"groups\[0\]\.yaw_indices\[0\]"),
         ({"scenes": ["lab"], "objects": ["lab_bar"], "yaws": 1e20}, r"groups\[0\]\.yaws: expected an integer"),
+        ({"scenes": ["train_a"] * 100, "objects": ["long_bar"] * 3, "yaws": 3600}, r"groups\[0\]: 6480000 scenarios .* maximum of 100000"),
     ],
 )
 def test_bad_split_files_name_file_and_field(tmp_path, group, culprit):
@@ -52,6 +53,21 @@ def test_bad_split_files_name_file_and_field(tmp_path, group, culprit):
     path.write_text(json.dumps({"name": "mine", "groups": [group]}))
     with pytest.raises(SpecError, match=culprit):
         load_split(str(path))
+
+
+def test_every_yaw_is_still_checked_where_the_object_may_reach_a_wall(tmp_path):
+    """The lab's table moved next to its top wall: the disc the bar sweeps reaches the
+    wall, so each yaw is validated itself, and the first at which the bar pokes into the
+    wall is refused (a split is validated per placement only where no yaw can fail)."""
+    from cograsp_ms.paths import ASSET_DIR
+
+    scene = json.loads((ASSET_DIR / "scenes" / "lab.json").read_text())
+    scene["tables"][0]["centre"] = [1.9, 3.35]  # the 1.2 m bar reaches y = 3.95 across, the wall starts at 3.85
+    (tmp_path / "near.json").write_text(json.dumps(scene))
+    split = {"name": "near", "groups": [{"scenes": ["near.json"], "objects": ["long_bar"], "tables": [0], "yaws": 24}]}
+    (tmp_path / "split.json").write_text(json.dumps(split))
+    with pytest.raises(SpecError, match=r"scenario near/long_bar/t0/y\d+of24 is invalid: .*overlaps a wall"):
+        load_split(str(tmp_path / "split.json"))
 
 
 def test_user_split_over_her_own_files(tmp_path):

@@ -18,6 +18,8 @@ from cograsp_ms.scenario import Scenario, yaw_grid
 from cograsp_ms.specs import MAX_ORIENTATIONS, SpecError, _Fields, _read_json, load_object, load_scene, resolve
 
 SPLIT_FIELDS = ("name", "description", "groups")
+MAX_SCENARIOS = 100_000
+"""Largest split (170 times `train`); a bigger study is several split files and datasets."""
 GROUP_FIELDS = ("scenes", "objects", "tables", "yaws", "yaw_indices")
 
 
@@ -62,7 +64,7 @@ def load_split(name_or_path: str | Path) -> Split:
         f.fail("groups", "a split needs at least one group")
     scenarios: list[SplitScenario] = []
     for i, raw in enumerate(groups):
-        scenarios.extend(_expand(f.sub("groups", raw, GROUP_FIELDS, i), path.parent))
+        scenarios.extend(_expand(f.sub("groups", raw, GROUP_FIELDS, i), path.parent, len(scenarios)))
     return Split(name, str(path), _split_hash(scenarios), tuple(scenarios))
 
 
@@ -77,25 +79,37 @@ def _spec_path(g: _Fields, field: str, kind: str, value, folder: Path) -> str:
         g.fail(field, str(err))
 
 
-def _expand(g: _Fields, folder: Path) -> list[SplitScenario]:
+def _expand(g: _Fields, folder: Path, before: int) -> list[SplitScenario]:
+    """The group's scenarios, each valid. Validation costs per (scene, object, table) where
+    no yaw can make a scenario invalid (Scenario.validate_every_yaw), else per scenario."""
     scenes = [_spec_path(g, f"scenes[{k}]", "scenes", v, folder) for k, v in enumerate(_names(g, "scenes"))]
     objects = [_spec_path(g, f"objects[{k}]", "objects", v, folder) for k, v in enumerate(_names(g, "objects"))]
     specs = {s: load_scene(s) for s in scenes}
     loaded_objects = {o: load_object(o) for o in objects}
+    grids = {}
+    for scene in scenes:
+        count = specs[scene].orientations if g.get("yaws", "scene") == "scene" else g.integer("yaws", maximum=MAX_ORIENTATIONS)
+        grids[scene] = (_tables(g, len(specs[scene].tables)), count, _yaw_indices(g, count))
+    size = sum(len(grids[scene][0]) * len(grids[scene][2]) * len(objects) for scene in scenes)
+    if before + size > MAX_SCENARIOS:
+        g.fail("", f"{size} scenarios would make the split {before + size}, above the maximum of {MAX_SCENARIOS}; split it into several files")
     out = []
     for scene in scenes:
-        spec = specs[scene]
-        tables = _tables(g, len(spec.tables))
-        count = spec.orientations if g.get("yaws", "scene") == "scene" else g.integer("yaws", maximum=MAX_ORIENTATIONS)
-        indices = _yaw_indices(g, count)
+        tables, count, indices = grids[scene]
         for obj in objects:
             for table in tables:
-                for k in indices:
+                every_yaw = False
+                for n, k in enumerate(indices):
                     entry = SplitScenario(scene, obj, table, k, count)
-                    try:
-                        Scenario(spec, loaded_objects[obj], table, entry.yaw).validate()
-                    except SpecError as err:
-                        g.fail("", f"scenario {entry.key()} is invalid: {err}")
+                    if n == 0 or not every_yaw:
+                        try:
+                            scenario = Scenario(specs[scene], loaded_objects[obj], table, entry.yaw)
+                            if n == 0:
+                                every_yaw = scenario.validate_every_yaw()
+                            else:
+                                scenario.validate()
+                        except SpecError as err:
+                            g.fail("", f"scenario {entry.key()} is invalid: {err}")
                     out.append(entry)
     return out
 
