@@ -42,7 +42,7 @@ def _check_outputs(args) -> None:
 def _scenario(args):
     from cograsp_ms.scenario import Scenario
 
-    return Scenario.load(args.scene, args.object, args.table, yaw_index=args.yaw, yaw_rad=args.yaw_rad)
+    return Scenario.load(args.scene, args.object, args.table, yaw_index=args.yaw, yaw_rad=args.yaw_rad, flags=True)
 
 
 def _scenario_and_pair(args):

@@ -7,6 +7,7 @@ planner takes its 2-D model (polygons, occupancy raster) from it, so the two can
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass
 from functools import cached_property
 
@@ -18,6 +19,16 @@ from shapely.geometry import Point, Polygon
 from cograsp_ms import robot_model
 from cograsp_ms.planning.formation import transform_points
 from cograsp_ms.specs import TABLE_CLEARANCE, ObjectSpec, Room, SceneSpec, SpecError, load_object, load_scene
+
+
+KEYWORDS = {"table": "table", "yaw": "yaw", "yaw_rad": "yaw_rad"}
+FLAGS = {"table": "--table", "yaw": "--yaw", "yaw_rad": "--yaw-rad"}
+
+
+def _integer_or_none(value, name: str, required: bool = False) -> None:
+    if (value is None and not required) or (isinstance(value, numbers.Integral) and not isinstance(value, bool)):
+        return
+    raise SpecError(f"{name}: expected an integer, got {value!r}")
 
 
 def yaw_grid(count: int) -> np.ndarray:
@@ -33,24 +44,33 @@ class Scenario:
     yaw: float
 
     @classmethod
-    def load(cls, scene: str, obj: str, table: int, yaw_index: int | None = None, yaw_rad: float | None = None) -> Scenario:
-        """From shipped names or spec paths; the yaw is an index into the scene's grid or radians."""
+    def load(cls, scene: str, obj: str, table: int, yaw_index: int | None = None, yaw_rad: float | None = None,
+             flags: bool = False) -> Scenario:  # fmt: skip
+        """From shipped names or spec paths; the yaw is an index into the scene's grid or
+        radians. Errors name the Python keywords (table, yaw, yaw_rad), or with `flags` the
+        command line's (--table, --yaw, --yaw-rad)."""
+        name = FLAGS if flags else KEYWORDS
+        _integer_or_none(table, name["table"], required=True)
+        _integer_or_none(yaw_index, name["yaw"])
+        if yaw_rad is not None and (isinstance(yaw_rad, bool) or not isinstance(yaw_rad, numbers.Real)):
+            raise SpecError(f"{name['yaw_rad']}: expected a number of radians, got {yaw_rad!r}")
         scene_spec, obj_spec = load_scene(scene), load_object(obj)
         if yaw_rad is None:
-            index = 0 if yaw_index is None else yaw_index
+            index = 0 if yaw_index is None else int(yaw_index)
             if not 0 <= index < scene_spec.orientations:
-                raise SpecError(f"{scene_spec.source}: --yaw: index {index} outside the scene's {scene_spec.orientations} orientations")
+                raise SpecError(f"{scene_spec.source}: {name['yaw']}: index {index} outside the scene's {scene_spec.orientations} orientations")
             yaw_rad = float(yaw_grid(scene_spec.orientations)[index])
-        scenario = cls(scene_spec, obj_spec, table, float(yaw_rad))
-        scenario.validate()
+        scenario = cls(scene_spec, obj_spec, int(table), float(yaw_rad))
+        scenario.validate(flags)
         return scenario
 
-    def validate(self) -> None:
+    def validate(self, flags: bool = False) -> None:
+        name = FLAGS if flags else KEYWORDS
         n = len(self.scene.tables)
         if not 0 <= self.table < n:
-            raise SpecError(f"{self.scene.source}: --table: index {self.table} outside the scene's {n} tables")
+            raise SpecError(f"{self.scene.source}: {name['table']}: index {self.table} outside the scene's {n} tables")
         if not math.isfinite(self.yaw):
-            raise SpecError(f"--yaw-rad: expected a finite angle, got {self.yaw}")
+            raise SpecError(f"{name['yaw_rad']}: expected a finite angle, got {self.yaw}")
         self._check_table_heights()
         if self.object_shape().intersects(self.walls):
             raise SpecError(f"{self.obj.source}: polygon: on table {self.table} of {self.scene.source} the object overlaps a wall")

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import difflib
+import numbers
+import os
 from typing import Any, Tuple
 
 import numpy as np
@@ -51,10 +54,12 @@ class CoGraspTransportEnv(BaseEnv):
     upright_cos = np.cos(np.deg2rad(success.UPRIGHT_DEG))
 
     def __init__(self, *args, robot_uids=("dingo_gen3lite", "dingo_gen3lite"), scene="lab", object="lab_bar",
-                 table=0, yaw=0, yaw_rad=None, robot_poses=None, map_size=224, **kwargs):  # fmt: skip
+                 table=0, yaw=None, yaw_rad=None, robot_poses=None, map_size=224, **kwargs):  # fmt: skip
+        if isinstance(map_size, bool) or not isinstance(map_size, numbers.Integral) or map_size < 1:
+            raise ValueError(f"map_size: expected a positive integer, got {map_size!r}")
         self.map_size = int(map_size)
         """Side of the top-down map image in pixels (the CE model's input)."""
-        self.scenario = Scenario.load(scene, object, table, yaw_index=yaw, yaw_rad=yaw_rad)
+        self.scenario = changed_scenario(None, dict(scene=scene, object=object, table=table, yaw=yaw, yaw_rad=yaw_rad))
         self.robot_poses = None if robot_poses is None else checked_robot_poses(self.scenario, robot_poses)
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
@@ -121,7 +126,13 @@ class CoGraspTransportEnv(BaseEnv):
 
     # ------------------------------------------------------------------ episodes
     def reset(self, seed=None, options=None):
-        """A new `scenario` in the options rebuilds the scene (it implies reconfigure=True)."""
+        """A new `scenario` in the options rebuilds the scene (it implies reconfigure=True).
+        An option this task or ManiSkill does not read is refused, not ignored."""
+        unknown = sorted(set(options or {}) - set(RESET_OPTIONS))
+        if unknown:
+            close = difflib.get_close_matches(unknown[0], RESET_OPTIONS, n=1)
+            hint = f" (did you mean {close[0]!r}?)" if close else f" (expected {', '.join(RESET_OPTIONS)})"
+            raise ValueError(f"reset options: unknown option {unknown[0]!r}{hint}")
         if options and "scenario" in options and not options.get("reconfigure", False):
             options = {**options, "reconfigure": True}
         return super().reset(seed=seed, options=options)
@@ -206,19 +217,32 @@ class CoGraspTransportEnv(BaseEnv):
 
 
 SCENARIO_KEYS = ("scene", "object", "table", "yaw", "yaw_rad")
+RESET_OPTIONS = ("scenario", "robot_poses", "reconfigure", "env_idx", "reset_to_env_states")
+"""Ours, then ManiSkill's own."""
 
 
-def changed_scenario(current: Scenario, change) -> Scenario:
-    """The scenario of a `reset(options=dict(scenario=...))`: the keys of the env kwargs
-    (scene, object, table, yaw / yaw_rad); those left out keep their current values."""
+def changed_scenario(current: Scenario | None, change) -> Scenario:
+    """The scenario of the env kwargs (current None) or of a `reset(options=dict(scenario=...))`:
+    keys scene, object, table, yaw or yaw_rad; those left out (or None) keep their current
+    values. Errors name the keyword."""
     if not isinstance(change, dict):
         raise ValueError(f"scenario: expected a dict with keys {', '.join(SCENARIO_KEYS)}, got {type(change).__name__}")
     unknown = sorted(set(change) - set(SCENARIO_KEYS))
     if unknown:
-        raise ValueError(f"scenario: unknown key(s) {', '.join(map(repr, unknown))} (expected {', '.join(SCENARIO_KEYS)})")
-    yaw_rad = change.get("yaw_rad", None if "yaw" in change else current.yaw)
-    return Scenario.load(change.get("scene", current.scene.source), change.get("object", current.obj.source),
-                         change.get("table", current.table), yaw_index=change.get("yaw"), yaw_rad=yaw_rad)  # fmt: skip
+        close = difflib.get_close_matches(unknown[0], SCENARIO_KEYS, n=1)
+        hint = f"did you mean {close[0]!r}?" if close else f"expected {', '.join(SCENARIO_KEYS)}"
+        raise ValueError(f"scenario: unknown key {unknown[0]!r} ({hint})")
+    change = {k: v for k, v in change.items() if v is not None}
+    if "yaw" in change and "yaw_rad" in change:
+        raise ValueError("yaw, yaw_rad: give one of them (an index into the scene's grid, or radians), not both")
+    for key in ("scene", "object"):
+        if key in change and not isinstance(change[key], (str, os.PathLike)):
+            raise ValueError(f"{key}: expected a shipped name or a path to a spec file, got {change[key]!r}")
+    keep = current is not None and "yaw" not in change
+    return Scenario.load(str(change.get("scene", current.scene.source if current else None)),
+                         str(change.get("object", current.obj.source if current else None)),
+                         change.get("table", current.table if current else 0), yaw_index=change.get("yaw"),
+                         yaw_rad=change.get("yaw_rad", current.yaw if keep else None))  # fmt: skip
 
 
 def checked_robot_poses(scenario: Scenario, poses) -> np.ndarray:

@@ -51,7 +51,10 @@ def _refuse(*args, **kwargs):
 
 def run_cli(capsys, *argv) -> tuple[int, str, str]:
     """The CLI in-process: (exit code, stdout, stderr)."""
-    code = cli.main([str(a) for a in argv])
+    try:
+        code = cli.main([str(a) for a in argv])
+    except SystemExit as stop:  # argparse's refusals
+        code = stop.code
     out, err = capsys.readouterr()
     assert "Traceback" not in err
     return code, out, err
@@ -391,3 +394,74 @@ def test_stale_recording_folders_are_removed(tmp_path):
         (folder / "frame.png").write_bytes(b"")
     writing.remove_stale(target, "recording")
     assert not stale.exists() and live.exists()
+
+
+# ---------------------------------------------------------------- issue 28: one line, always
+SMOKE_OUT = ["generate", "--split", "smoke", "--out", "{tmp}/out.h5"]
+
+
+@pytest.mark.parametrize("argv, culprit", [
+    (SMOKE_OUT + ["--limit", "-1"], "cograsp generate: --limit: expected a positive integer, got '-1'"),
+    (SMOKE_OUT + ["--limit", "0"], "--limit: expected a positive integer"),
+    (SMOKE_OUT + ["--workers", "0"], "--workers: expected a positive integer, got '0'"),
+    (SMOKE_OUT + ["--seed", "nan"], "--seed: expected an integer, got 'nan'"),
+    (SMOKE_OUT + ["--seed", str(10**30)], "--seed: expected a seed in 0..4294967295"),
+    (SMOKE_OUT + ["--seed", "-1"], "--seed: expected a seed"),
+    (SMOKE_OUT + ["--map-size", "0"], "--map-size: expected a positive integer"),
+    (SMOKE_OUT + ["--map-size", "100000"], "--map-size: expected a map size of at most 2048"),
+    (SMOKE_OUT + ["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster answers there"),
+    (SMOKE_OUT + ["--ray", "headnode"], "--ray headnode: expected HOST:PORT"),
+    (["generate", "--split", "smoke"], "the following arguments are required: --out"),
+    (["evaluate", "--split", "smoke", "--k", "0"], "--k: expected a positive integer, got '0'"),
+    (["evaluate", "--split", "smoke", "--seed", "1e3"], "--seed: expected an integer, got '1e3'"),
+    (["evaluate", "--split", "smoke", "--policy-timeout", "-5"], "--policy-timeout: expected a positive number"),
+    (["evaluate", "--split", "smoke", "--policy", "builtins:exit"], "--policy builtins:exit: cannot make the policy (SystemExit"),
+    (["plan", *LAB, "--pair", "0", "1.5"], "--pair: expected an integer, got '1.5'"),
+    (["plan", *LAB, "--table", "x", "--pair", "0", "1"], "--table: expected an integer, got 'x'"),
+    (["show", *LAB, "--yaw-rad", "inf", "--out", "{tmp}/a.png"], "--yaw-rad: expected a finite number, got 'inf'"),
+    (["show", *LAB, "--yaw-rad", "nan", "--out", "{tmp}/a.png"], "--yaw-rad: expected a finite number"),
+    (["demos", "--split", "smoke", "--out", "{tmp}/d", "--obs-mode", "bogus"], "--obs-mode: 'bogus' is not a ManiSkill observation mode"),
+    (["demos", "--split", "smoke", "--out", "{tmp}/d", "--per-scenario", "0"], "--per-scenario: expected a positive integer"),
+    (["replay", "{tmp}/x.h5", "--count", "-2"], "--count: expected a positive integer"),
+    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--epochs", "0"], "--epochs: expected a positive integer"),
+    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--protocol", "leaky"], "--protocol: invalid choice: 'leaky'"),
+    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--threads", "two"], "--threads: expected an integer, got 'two'"),
+    (["pretrain-map", "--data", "x.h5", "--out", "{tmp}/e.pt", "--split-seed", "-3"], "--split-seed: expected a seed"),
+    (["evaluate-model", "--data", "x.h5", "--model", "m.pt", "--split", "validation"], "--split: invalid choice: 'validation'"),
+    (["evaluate-model", "--data", "x.h5", "--model", "m.pt", "--calibrate-by", "table"], "--calibrate-by: invalid choice"),
+    (["dataset-info", "{tmp}"], "a folder, not a dataset file"),
+    (["nonsense"], "cograsp: COMMAND: invalid choice: 'nonsense'"),
+])  # fmt: skip
+def test_every_refusal_is_one_line_naming_the_culprit(bad, tmp_path, argv, culprit):
+    line = bad(*[a.replace("{tmp}", str(tmp_path)) for a in argv])
+    assert culprit in line and "usage:" not in line
+
+
+def test_hostile_foreign_and_mismatched_checkpoints_are_one_line(bad, tmp_path):
+    import torch
+
+    class Evil:
+        def __reduce__(self):
+            return (os.system, ("touch " + str(tmp_path / "ran"),))
+
+    torch.save({"format": "cograsp-ce-checkpoint", "x": Evil()}, tmp_path / "evil.pt")
+    shipped = torch.load(ASSET_DIR / "models" / "ce_train_quarter.pt", weights_only=True)
+    shipped["model"] = dict(list(shipped["model"].items())[:-2])
+    torch.save(shipped, tmp_path / "cut.pt")
+    (tmp_path / "text.pt").write_text("not a checkpoint")
+    for name, says in (("evil.pt", "pickled Python objects beyond tensors"), ("text.pt", "not a torch file"),
+                       ("cut.pt", "its weights do not fit this code's CE model (Error(s) in loading state_dict for CEModel:")):  # fmt: skip
+        line = bad("evaluate-model", "--data", "x.h5", "--model", tmp_path / name, watch=tmp_path)
+        assert says in line and line.rstrip().endswith((".", ")")), line
+    assert not (tmp_path / "ran").exists()
+
+
+def test_generate_over_a_file_with_only_the_format_attribute_is_one_line(bad, tmp_path):
+    import h5py
+
+    with h5py.File(tmp_path / "bare.h5", "w") as f:
+        f.attrs["format"] = "cograsp-ms-dataset"
+    line = bad("generate", "--split", "smoke", "--out", tmp_path / "bare.h5", watch=tmp_path)
+    assert "bare.h5: damaged dataset: no 'content_sha256' attribute; use --overwrite to replace it" in line
+    line = bad("dataset-info", tmp_path / "bare.h5", watch=tmp_path)
+    assert "--overwrite" not in line and "damaged dataset" in line

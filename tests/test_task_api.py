@@ -1,5 +1,7 @@
 """The task's Python API checks what it is given, and the simulated robot is the planner's."""
 
+import re
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -54,6 +56,37 @@ def test_partial_scenario_reset_keeps_the_other_fields():
         assert (after.scene.name, after.table, after.yaw) == (before.scene.name, before.table, before.yaw)
         with pytest.raises(ValueError, match="scenario: unknown key"):
             env.reset(seed=0, options=dict(scenario=dict(objet="rect_panel")))
+
+
+@pytest.mark.parametrize("kwargs, says", [
+    (dict(table="0"), "table: expected an integer, got '0'"),
+    (dict(table=1.0), "table: expected an integer, got 1.0"),
+    (dict(table=5), "table: index 5 outside the scene's 1 tables"),
+    (dict(scene=5), "scene: expected a shipped name or a path to a spec file, got 5"),
+    (dict(yaw=2, yaw_rad=0.3), "yaw, yaw_rad: give one of them"),
+    (dict(yaw=1.5), "yaw: expected an integer, got 1.5"),
+    (dict(yaw=99), "yaw: index 99 outside the scene's 24 orientations"),
+    (dict(yaw_rad="x"), "yaw_rad: expected a number of radians, got 'x'"),
+    (dict(yaw_rad=float("inf")), "yaw_rad: expected a finite angle"),
+    (dict(map_size=0), "map_size: expected a positive integer, got 0"),
+])  # fmt: skip
+def test_bad_kwargs_name_the_keyword_not_a_flag(kwargs, says):
+    kwargs = {"scene": "lab", "object": "lab_bar", **kwargs}
+    with pytest.raises(ValueError) as caught:
+        gym.make("CoGraspTransport-v1", sim_backend="cpu", render_backend="none", **kwargs)
+    assert says in str(caught.value) and "--" not in str(caught.value)
+
+
+def test_reset_refuses_unknown_options_and_both_yaws():
+    with make() as env:
+        for options, says in ((dict(robot_pose=[[1.0, 1.0, 0.0], [3.0, 1.0, 0.0]]), "unknown option 'robot_pose' (did you mean 'robot_poses'?)"),
+                              (dict(scenario=dict(yaw=1, yaw_rad=0.2)), "yaw, yaw_rad: give one of them"),
+                              (dict(scenario=dict(tabel=0)), "unknown key 'tabel' (did you mean 'table'?)"),
+                              (dict(scenario=dict(table="1")), "table: expected an integer, got '1'")):  # fmt: skip
+            with pytest.raises(ValueError, match=re.escape(says)):
+                env.reset(seed=0, options=options)
+        env.reset(seed=0, options=dict(scenario=dict(yaw=3)))
+        assert env.unwrapped.scenario.yaw == pytest.approx(-np.pi + 3 * np.pi / 12)
 
 
 def test_bad_spec_reaches_the_user_as_spec_error(tmp_path):

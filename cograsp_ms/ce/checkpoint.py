@@ -11,6 +11,8 @@ one message naming the file.
 
 from __future__ import annotations
 
+import pickle
+import warnings
 from pathlib import Path
 
 import torch
@@ -42,9 +44,18 @@ def save_checkpoint(path: str | Path, model: CEModel, data_sha256: str, metrics:
 def read_checkpoint(path: str | Path) -> dict:
     """The checkpoint's dict, with "config" as a CEConfig."""
     try:
-        payload = torch.load(path, map_location="cpu", weights_only=True)
+        with warnings.catch_warnings():  # torch warns before some failures; the one line below says it all
+            warnings.simplefilter("ignore")
+            payload = torch.load(path, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as err:
+        message = str(err)
+        if "GLOBAL" not in message:  # no Python object refused: not a torch file at all (a text file, a truncated download)
+            detail = " ".join(message.split("WeightsUnpickler error:", 1)[-1].split("Check the documentation")[0].split())
+            raise CheckpointError(f"{path}: not a readable CE checkpoint (not a torch file: {first_sentence(detail)})") from None
+        raise CheckpointError(f"{path}: not a CE checkpoint: it holds pickled Python objects beyond tensors and plain data, "
+                              "which are never loaded (they could run code)") from None  # fmt: skip
     except Exception as err:  # torch raises many types for a damaged or foreign file
-        raise CheckpointError(f"{path}: not a readable CE checkpoint ({type(err).__name__}: {str(err)[:200]})") from None
+        raise CheckpointError(f"{path}: not a readable CE checkpoint ({type(err).__name__}: {first_sentence(str(err))})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a CE checkpoint (no format tag {FORMAT!r})")
     if payload.get("version") == 1 and isinstance(payload.get("config"), dict):
@@ -58,6 +69,15 @@ def read_checkpoint(path: str | Path) -> dict:
     return payload
 
 
+def first_sentence(text: str, limit: int = 200) -> str:
+    """A library's message as one line: its first sentence, whole, or its first `limit`
+    characters ending in an ellipsis."""
+    line = " ".join(text.split())
+    end = line.find(". ")
+    line = line[: end + 1] if 0 <= end else line
+    return line if len(line) <= limit else line[: limit - 1].rsplit(" ", 1)[0] + " …"
+
+
 def load_model(path: str | Path) -> tuple[CEModel, dict]:
     """(model in eval mode, checkpoint dict)."""
     payload = read_checkpoint(path)
@@ -65,7 +85,7 @@ def load_model(path: str | Path) -> tuple[CEModel, dict]:
     try:
         model.load_state_dict(payload["model"])
     except (RuntimeError, KeyError, TypeError, AttributeError) as err:
-        raise CheckpointError(f"{path}: its weights do not fit this code's CE model ({str(err)[:300]})") from None
+        raise CheckpointError(f"{path}: its weights do not fit this code's CE model ({first_sentence(str(err), 300)})") from None
     return model.eval(), payload
 
 

@@ -37,6 +37,10 @@ def _generate(args) -> dict:
     from cograsp_ms.dataset.splits import load_split
 
     split = load_split(args.split)
+    if args.ray not in (None, "local"):
+        from cograsp_ms.dataset.runners import check_ray_address
+
+        check_ray_address(args.ray)
     options = GenerateOptions(workers=args.workers, use_ray=args.ray is not None, ray_address=None if args.ray in (None, "local") else args.ray,
                               limit=args.limit, seed=args.seed, map_size=args.map_size, overwrite=args.overwrite)  # fmt: skip
     with terminal_progress(args.json, lambda: _bar(f"generate {split.name}", "scenario")) as bar:

@@ -10,8 +10,11 @@ renderer keeps up with many labellers.
 
 from __future__ import annotations
 
+import socket
+
 from cograsp_ms import worker_pool
 from cograsp_ms.dataset.record import MapRenderer, label_record
+from cograsp_ms.specs import SpecError
 
 _renderer: MapRenderer | None = None
 
@@ -52,6 +55,24 @@ class _RenderActor:
 
     def render(self, entry, seed: int):
         return self.renderer.render(entry, seed)
+
+
+RAY_PROBE_S = 5.0
+
+
+def check_ray_address(address: str, flag: str = "--ray") -> None:
+    """A SpecError unless something accepts connections at HOST:PORT within RAY_PROBE_S
+    (ray.init itself waits on an address that does not answer, printing warnings)."""
+    if address == "auto":  # Ray's own lookup (RAY_ADDRESS, or the cluster started on this machine)
+        return
+    host, _, port = address.rpartition(":")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SpecError(f"{flag} {address}: expected HOST:PORT of a running Ray cluster's head (e.g. 10.0.0.5:6379)")
+    try:
+        socket.create_connection((host, int(port)), timeout=RAY_PROBE_S).close()
+    except OSError as err:
+        raise SpecError(f"{flag} {address}: no Ray cluster answers there ({err.strerror or type(err).__name__}); "
+                        "start one with `ray start --head --port PORT`, or pass --ray alone for a local instance") from None  # fmt: skip
 
 
 class RayCluster:
