@@ -82,3 +82,13 @@ def bounded_int(maximum: int, what: str):
 
     parse.__name__ = f"at_most_{maximum}"
     return parse
+
+
+def video_size(text: str) -> tuple[int, int]:
+    """'WxH' (sides multiples of 16)."""
+    from cograsp_ms.video import parse_size
+
+    try:
+        return parse_size(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(str(err)) from None

@@ -8,7 +8,7 @@ import gymnasium as gym
 
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.trajectory import timed
-from cograsp_ms.recording import Filming
+from cograsp_ms.recording import VIDEO_SIZE, Filming
 from cograsp_ms.policies.transport_executor import ExecutionResult, TransportExecutor
 from cograsp_ms.scenario import Scenario
 from cograsp_ms.video import Legible, VideoSettings
@@ -25,13 +25,13 @@ def make_env(scenario: Scenario, robot_poses, render: bool, render_size: tuple[i
 
 
 def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | None = None, oracle: FeasibilityOracle | None = None,
-                 object_feedback: bool = True):  # fmt: skip
+                 object_feedback: bool = True, video_size: tuple[int, int] = VIDEO_SIZE):  # fmt: skip
     """(ExecutionResult, video path or None); `object_feedback`: the executor's closed loop on the object."""
     oracle = oracle or FeasibilityOracle(scenario)
     plan, reason = oracle.plan(i, j)
     if plan is None:
         return ExecutionResult.infeasible(reason), None
-    video = None if video_dir is None else VideoSettings(str(video_dir))
+    video = None if video_dir is None else VideoSettings(str(video_dir), video_size)
     return execute_plan(scenario, (oracle.candidates[i], oracle.candidates[j]), plan, video, object_feedback)
 
 

@@ -11,8 +11,8 @@ CLI = str(Path(sys.executable).with_name("cograsp"))
 """The console script installed beside the interpreter running the tests."""
 
 
-def run(*args, **kw):
-    return subprocess.run([CLI, *args], capture_output=True, text=True, timeout=600, **kw)
+def run(*args, timeout=600, **kw):
+    return subprocess.run([CLI, *args], capture_output=True, text=True, timeout=timeout, **kw)
 
 
 def test_help_lists_subcommands():
@@ -23,7 +23,9 @@ def test_help_lists_subcommands():
 @pytest.mark.slow
 def test_demo_writes_video_and_summary(tmp_path):
     out_dir = tmp_path / "demo"
-    out = run("demo", "--out", str(out_dir), "--json")
+    # a guard against a hang, not a timing (beside the rest of the suite on 2 cores the full-size demo took over 600 s);
+    # a small video: the full-size one is `make demo`
+    out = run("demo", "--out", str(out_dir), "--video-size", "320x192", "--json", timeout=1800)
     assert out.returncode == 0, out.stderr[-2000:]
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["success"] is True and result["reason"] == "ok"

@@ -80,13 +80,15 @@ def test_user_split_over_her_own_files(tmp_path):
     assert [s.key() for s in split.scenarios] == ["lab/my_bar/t0/y0of24"]
 
 
-def test_one_hash_for_pool_and_ray_with_one_and_two_workers(smoke_file, tmp_path):
-    _, reference = smoke_file
+def test_one_hash_for_pool_and_ray_with_one_and_two_workers(tmp_path):
+    """On the first two smoke scenarios (the two-worker pool's hash on all four is checked
+    by the interruption tests, against the module's file)."""
     split = load_split("smoke")
-    for name, options in {"pool1": GenerateOptions(workers=1), "ray1": GenerateOptions(workers=1, use_ray=True),
-                          "ray2": GenerateOptions(workers=2, use_ray=True)}.items():  # fmt: skip
-        summary = generate(split, tmp_path / f"{name}.h5", options)
-        assert summary["content_sha256"] == reference["content_sha256"], name
+    hashes = {}
+    for name, options in {"pool1": GenerateOptions(workers=1, limit=2), "ray1": GenerateOptions(workers=1, use_ray=True, limit=2),
+                          "ray2": GenerateOptions(workers=2, use_ray=True, limit=2)}.items():  # fmt: skip
+        hashes[name] = generate(split, tmp_path / f"{name}.h5", options)["content_sha256"]
+    assert len(set(hashes.values())) == 1, hashes
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pool1.h5", "ray1.h5", "ray2.h5"]
 
 

@@ -2,23 +2,13 @@
 
 from __future__ import annotations
 
-import argparse
 from pathlib import Path
 
-from cograsp_ms.cli_args import positive_float, positive_int, seed
+from cograsp_ms.cli_args import positive_float, positive_int, seed, video_size
 from cograsp_ms.progress import terminal_progress
 from cograsp_ms.recording import VIDEO_SIZE
 from cograsp_ms.stats import format_rate
 
-
-
-def _size(text: str) -> tuple[int, int]:
-    from cograsp_ms.video import parse_size
-
-    try:
-        return parse_size(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(str(err)) from None
 
 
 def add_parsers(sub, add_output) -> None:
@@ -39,7 +29,7 @@ def add_parsers(sub, add_output) -> None:
     add_output(p, "--videos", folder=True, default=None, help="film the evaluated policy's executions into this folder")
     p.add_argument("--video-episodes", type=positive_int, default=3, help="film the first N scenarios (default 3)")
     p.add_argument("--video-failures", action="store_true", help="film every scenario, keep only failed executions")
-    p.add_argument("--video-size", type=_size, default=VIDEO_SIZE, metavar="WxH", help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})")
+    p.add_argument("--video-size", type=video_size, default=VIDEO_SIZE, metavar="WxH", help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})")
     p.set_defaults(handler=_evaluate)
 
 
