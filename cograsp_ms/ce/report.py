@@ -43,7 +43,7 @@ def report_markdown(results: dict) -> str:
     return "\n".join([
         f"# CE model evaluation: split `{results['split']}` of `{results['data']}`{protocol}", "",
         f"Model `{results['model']}`; dataset content_sha256 `{results['data_sha256']}`.", "",
-        f"## Top-k success (paper Table II)", "", f"| Method | {top} |", "|---|" + "---|" * len(ks), *rows, "",
+        "## Top-k success (paper Table II)", "", f"| Method | {top} |", "|---|" + "---|" * len(ks), *rows, "",
         f"{results['topk_scenarios']} of {results['scenarios']} scenarios have a feasible pair and count; "
         f"{results['scenarios_without_feasible']} without one are left out (the paper's physical tables count them as misses: below).", "",
         "## Discriminative performance (paper Table III)", "",
