@@ -430,6 +430,10 @@ SMOKE_OUT = ["generate", "--split", "smoke", "--out", "{tmp}/out.h5"]
     (["evaluate-model", "--data", "x.h5", "--model", "m.pt", "--split", "validation"], "--split: invalid choice: 'validation'"),
     (["evaluate-model", "--data", "x.h5", "--model", "m.pt", "--calibrate-by", "table"], "--calibrate-by: invalid choice"),
     (["dataset-info", "{tmp}"], "a folder, not a dataset file"),
+    (["dataset-info", "{tmp}/missing.h5"], "missing.h5: not a readable CoGrasp-MS dataset (file not found)"),
+    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--lr", "-1"], "cograsp train: error: --lr: expected a positive number"),
+    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--batch-size", "0"], "--batch-size: expected an integer >= 1, got 0"),
+    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--tau", "x"], "--tau: expected a finite number, got 'x'"),
     (["nonsense"], "cograsp: COMMAND: invalid choice: 'nonsense'"),
 ])  # fmt: skip
 def test_every_refusal_is_one_line_naming_the_culprit(bad, tmp_path, argv, culprit):

@@ -410,3 +410,16 @@ def test_version_1_checkpoints_read_as_the_paper_protocol():
     shipped = Path(__file__).resolve().parents[1] / "assets" / "models" / "ce_train_quarter.pt"
     payload = read_checkpoint(shipped)
     assert payload["version"] == 1 and payload["config"].protocol == "paper"
+
+
+def test_every_number_and_string_of_the_config_has_a_train_flag():
+    from dataclasses import fields
+
+    from cograsp_ms.ce.cli import _config_overrides
+    from cograsp_ms.cli import build_parser
+
+    args = build_parser().parse_args(["train", "--data", "d.h5", "--out", "o", "--batch-size", "8", "--lr", "0.001",
+                                      "--context-set", "sampled", "--protocol", "unseen-table"])  # fmt: skip
+    assert _config_overrides(args) == {"batch_size": 8, "lr": 0.001, "context_set": "sampled", "protocol": "unseen-table"}
+    flags = {a.dest for a in build_parser()._subparsers._group_actions[0].choices["train"]._actions}
+    assert {f.name for f in fields(CEConfig)} - flags == {"split_fractions"}

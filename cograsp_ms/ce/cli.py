@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from cograsp_ms.cli_args import positive_int, seed
+from cograsp_ms.cli_args import finite_float, integer, positive_int, seed
 from cograsp_ms.progress import terminal_progress
 
 
@@ -20,6 +20,7 @@ def add_parsers(sub, add_output) -> None:
                        help="frozen ResNet18 conv blocks (paper; default) or trained end to end")  # fmt: skip
     train.add_argument("--map-encoder-weights", default=None, help="torchvision ResNet18 state dict for the frozen encoder")
     train.add_argument("--threads", type=positive_int, default=None, help="torch threads (part of what makes a run reproducible; default 1)")
+    _add_config_fields(train)
     train.set_defaults(handler=_train)
 
     pretrain = sub.add_parser("pretrain-map", help="self-made ResNet18 pretraining: predict occupancy rasters from rendered maps")
@@ -45,6 +46,43 @@ def add_parsers(sub, add_output) -> None:
     export.set_defaults(handler=_export)
 
 
+TRAIN_FLAGS = ("epochs", "seed", "split_seed", "protocol", "map_encoder", "map_encoder_weights", "threads")
+"""CEConfig fields with a flag of their own above; `_add_config_fields` gives the others one."""
+
+
+def _add_config_fields(parser) -> None:
+    """A flag for every other number or string of CEConfig (--lr, --batch-size, --tau, ...):
+    values are checked by CEConfig itself, so a bad one is the same one-line refusal."""
+    from dataclasses import fields
+
+    from cograsp_ms.ce.config import CEConfig
+
+    types = {"int": integer, "float": finite_float, "str": str}
+    for field in fields(CEConfig):
+        if field.name not in TRAIN_FLAGS and field.type in types:
+            parser.add_argument(f"--{field.name.replace('_', '-')}", type=types[field.type], default=None,
+                                help=f"CEConfig.{field.name} (default {field.default!r})")  # fmt: skip
+
+
+def _config_overrides(args) -> dict:
+    from dataclasses import fields
+
+    from cograsp_ms.ce.config import CEConfig
+
+    return _overrides(args, [f.name for f in fields(CEConfig)])
+
+
+def _checked_config(base, overrides: dict):
+    """`base` with `overrides`, its refusal naming the flag (--batch-size) not the field."""
+    from cograsp_ms.ce.config import ConfigError
+
+    try:
+        return replace(base, **overrides)
+    except ConfigError as err:
+        name, _, rest = str(err).partition(":")
+        raise ConfigError(f"--{name.replace('_', '-')}:{rest}" if name in overrides else str(err)) from None
+
+
 def add_split_arguments(parser) -> None:
     from cograsp_ms.ce.protocols import PROTOCOLS
 
@@ -62,7 +100,7 @@ def _train(args) -> dict:
     from cograsp_ms.ce.config import CEConfig
     from cograsp_ms.ce.train import EpochBars, train
 
-    config = replace(CEConfig(), **_overrides(args, ("epochs", "seed", "split_seed", "protocol", "map_encoder", "map_encoder_weights", "threads")))
+    config = _checked_config(CEConfig(), _config_overrides(args))
     with terminal_progress(args.json, lambda: EpochBars(config.epochs)) as bars:
         summary = train(args.data, args.out, config, progress=bars)
     if not args.json:
@@ -75,7 +113,7 @@ def _pretrain(args) -> dict:
     from cograsp_ms.ce.config import PretrainConfig
     from cograsp_ms.ce.pretrain import pretrain
 
-    summary = pretrain(args.data, args.out, replace(PretrainConfig(), **_overrides(args, ("epochs", "split_seed", "protocol"))))
+    summary = pretrain(args.data, args.out, _checked_config(PretrainConfig(), _overrides(args, ("epochs", "split_seed", "protocol"))))
     if not args.json:
         print(f"wrote {summary['out']} ({summary['epochs']} epochs, validation IoU {summary['val_iou']}, {summary['seconds']:.0f} s)")
     return summary

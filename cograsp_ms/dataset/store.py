@@ -105,7 +105,8 @@ def read_attrs(path: Path, remedy: str = "") -> dict:
         with h5py.File(path, "r") as f:
             attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     except (OSError, ValueError) as err:
-        where = "a folder, not a dataset file" if Path(path).is_dir() else " ".join(str(err).split())[:160]
+        where = ("a folder, not a dataset file" if Path(path).is_dir() else "file not found" if not Path(path).exists()
+                 else " ".join(str(err).split())[:160])  # fmt: skip
         raise SpecError(f"{path}: not a readable CoGrasp-MS dataset ({where}){remedy}") from None
     if attrs.get("format") != "cograsp-ms-dataset":
         raise SpecError(f"{path}: not a CoGrasp-MS dataset (no 'format' attribute){remedy}")
