@@ -27,11 +27,13 @@ def dataset_sha256(path: str | Path) -> str:
     return verify(Path(path))
 
 
-def split_indices(path: str | Path, config) -> dict:
-    """The run's parts of a dataset file under its protocol (protocols.split), with "all"."""
+def split_indices(path: str | Path, config) -> tuple[list, dict]:
+    """(identity of every scenario, the run's parts under its protocol with "all"): the
+    identities come along so that checking an encoder or recording what one saw does not
+    read them again."""
     identities = dataset_identities(path)
     parts = split(identities, config.protocol, config.split_fractions, config.split_seed)
-    return {**parts, "all": list(range(len(identities)))}
+    return identities, {**parts, "all": list(range(len(identities)))}
 
 
 def load_scenarios(path: str | Path, indices) -> list[dict]:

@@ -39,7 +39,7 @@ def evaluate_model(data_path: str | Path, model_path: str | Path, split: str = "
     elif stored is not None:
         indices, protocol = stored[split], stored["protocol"]
     else:  # a version-1 checkpoint: the paper's split, recomputed from its seed
-        indices, protocol = split_indices(data_path, checkpoint["config"])[split], checkpoint["config"].protocol
+        indices, protocol = split_indices(data_path, checkpoint["config"])[1][split], checkpoint["config"].protocol
     results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
     results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path)}
     if calibrate_by is not None:

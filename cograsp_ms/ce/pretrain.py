@@ -30,7 +30,7 @@ from cograsp_ms.ce.config import PretrainConfig
 from cograsp_ms.ce.data import dataset_sha256, split_indices
 from cograsp_ms.ce.networks import normalised_map
 from cograsp_ms.ce.protocols import forbidden_in_training
-from cograsp_ms.dataset.identity import Identity, dataset_identities
+from cograsp_ms.dataset.identity import Identity
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import provenance
 from cograsp_ms.scenario import Scenario
@@ -76,7 +76,7 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
     threads = torch.get_num_threads()
     torch.set_num_threads(config.threads)
     try:
-        parts = split_indices(data_path, config)
+        identities, parts = split_indices(data_path, config)
         train_idx, val_idx = parts["train"], parts["val"]
         maps, targets = maps_and_targets(data_path, train_idx, config.raster_size)
         with torch.random.fork_rng(devices=[]):
@@ -110,7 +110,6 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
         torch.save(net.state_dict(), tmp)
     summary = {"out": str(out_path), "epochs": config.epochs, "train_loss": losses, "val_iou": iou,
                "train_scenarios": len(train_idx), "seconds": time.perf_counter() - start}  # fmt: skip
-    identities = dataset_identities(data_path)
     write_json_atomic(sidecar(out_path), {**summary, "config": config.to_dict(), "data": str(data_path),
                       "data_sha256": sha, "trained_on": [identities[k].to_list() for k in train_idx],
                       "provenance": provenance()})  # fmt: skip
@@ -123,7 +122,7 @@ def sidecar(weights: str | Path) -> Path:
     return weights.with_name(weights.name + ".json")
 
 
-def check_encoder(weights: str | Path, data_path: str | Path, parts: dict, protocol: str) -> None:
+def check_encoder(weights: str | Path, held_out: list[Identity], protocol: str) -> None:
     """Refuse a pretrained encoder that saw a scenario this run holds out (or, under the
     protocol's rule, a twin, yaw neighbour or table of one): its maps are recorded by
     identity in the sidecar, so encoders pretrained on another dataset are checked too.
@@ -137,8 +136,6 @@ def check_encoder(weights: str | Path, data_path: str | Path, parts: dict, proto
                          "for weights that never saw these scenes") from None  # fmt: skip
     except (OSError, ValueError, KeyError, TypeError) as err:
         raise InputError(f"--map-encoder-weights {weights}: {record.name} is not a readable encoder record ({type(err).__name__}: {err})") from None
-    identities = dataset_identities(data_path)
-    held_out = [identities[k] for k in parts["val"] + parts["test"]]
     leaked = next((s for s in seen if forbidden_in_training(s, held_out, protocol)), None)
     if leaked is not None:
         raise InputError(f"--map-encoder-weights {weights}: pretrained on maps this run holds out under --protocol {protocol} "

@@ -68,8 +68,9 @@ def _group_key(identity: Identity, protocol: str):
 
 
 def _cut(order: np.ndarray, fractions, at_least_one: bool = False) -> tuple[list[int], list[int], list[int]]:
-    """The paper's rounding of 70 / 20 / 10 (split_by_scenario); over groups, a held-out part
-    with a positive fraction gets at least one group while training keeps one."""
+    """The parts of a seeded permutation, rounded as the paper's 70 / 20 / 10 always was;
+    over groups, a held-out part with a positive fraction gets at least one group while
+    training keeps one."""
     n = len(order)
     n_train, n_val = int(round(fractions[0] * n)), int(round(fractions[1] * n))
     if at_least_one and n >= 3:

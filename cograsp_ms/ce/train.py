@@ -53,9 +53,9 @@ def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfi
     threshold, seconds, ...}. The split is stored in every checkpoint; a pretrained map
     encoder whose training maps include a held-out scenario is refused."""
     sha = dataset_sha256(data_path)  # first: a file that is not a dataset fails here, with a clear message
-    parts = split_indices(data_path, config)
+    identities, parts = split_indices(data_path, config)
     if config.map_encoder_weights is not None:
-        check_encoder(config.map_encoder_weights, data_path, parts, config.protocol)
+        check_encoder(config.map_encoder_weights, [identities[k] for k in parts["val"] + parts["test"]], config.protocol)
     info = {"data": str(data_path), "split_sizes": {k: len(parts[k]) for k in ("train", "val", "test", "buffer")},
             "split": {k: parts[k] for k in ("protocol", "train", "val", "test", "buffer")}}  # fmt: skip
     return fit(load_scenarios(data_path, parts["train"]), load_scenarios(data_path, parts["val"]), out_dir, config, sha, progress, info)

@@ -98,20 +98,24 @@ def _expand(g: _Fields, folder: Path, before: int) -> list[SplitScenario]:
         tables, count, indices = grids[scene]
         for obj in objects:
             for table in tables:
-                every_yaw = False
-                for n, k in enumerate(indices):
-                    entry = SplitScenario(scene, obj, table, k, count)
-                    if n == 0 or not every_yaw:
-                        try:
-                            scenario = Scenario(specs[scene], loaded_objects[obj], table, entry.yaw)
-                            if n == 0:
-                                every_yaw = scenario.validate_every_yaw()
-                            else:
-                                scenario.validate()
-                        except SpecError as err:
-                            g.fail("", f"scenario {entry.key()} is invalid: {err}")
-                    out.append(entry)
+                entries = [SplitScenario(scene, obj, table, k, count) for k in indices]
+                _validate_placement(g, specs[scene], loaded_objects[obj], entries)
+                out += entries
     return out
+
+
+def _validate_placement(g: _Fields, scene, obj, entries: list[SplitScenario]) -> None:
+    """Every scenario of one (scene, object, table): the first fully, the others only where
+    some yaw could make one invalid (Scenario.validate_every_yaw)."""
+    for n, entry in enumerate(entries):
+        try:
+            scenario = Scenario(scene, obj, entry.table, entry.yaw)
+            if n == 0 and scenario.validate_every_yaw():
+                return
+            if n > 0:
+                scenario.validate()
+        except SpecError as err:
+            g.fail("", f"scenario {entry.key()} is invalid: {err}")
 
 
 def _names(g: _Fields, field: str) -> list:
