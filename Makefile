@@ -2,7 +2,7 @@
 SHELL := /bin/bash
 VENV := .venv/bin
 
-.PHONY: setup demo test test-fast
+.PHONY: setup demo test test-fast lint format
 
 setup:
 	bash scripts/setup.sh
@@ -15,3 +15,9 @@ test: setup
 
 test-fast: setup
 	source scripts/env.sh && $(VENV)/python -m pytest -q -n auto --maxprocesses 4 --dist worksteal -m "not slow"
+
+lint: setup
+	$(VENV)/ruff format --check . && $(VENV)/ruff check .
+
+format: setup
+	$(VENV)/ruff format . && $(VENV)/ruff check --fix .

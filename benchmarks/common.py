@@ -17,12 +17,30 @@ from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
 TRAINING_SCENARIOS = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar")]
-SHIPPED = [("train_a", "long_bar"), ("train_b", "rect_panel"), ("train_a", "rect_panel"), ("train_b", "long_bar"),
-           ("eval", "t_panel"), ("eval", "triangle"), ("eval", "asym_panel"), ("lab", "lab_bar"),
-           ("train_a", "long_bar"), ("eval", "triangle")]  # fmt: skip
-TIGHT = [("tight_door", "rect_panel"), ("tight_corner", "rect_panel"), ("l_corridor", "lab_bar"), ("tight_door", "l_panel"),
-         ("tight_corner", "l_panel"), ("l_corridor", "long_bar"), ("tight_door", "rect_panel"), ("tight_corner", "rect_panel"),
-         ("l_corridor", "lab_bar"), ("l_corridor", "rect_panel")]  # fmt: skip
+SHIPPED = [
+    ("train_a", "long_bar"),
+    ("train_b", "rect_panel"),
+    ("train_a", "rect_panel"),
+    ("train_b", "long_bar"),
+    ("eval", "t_panel"),
+    ("eval", "triangle"),
+    ("eval", "asym_panel"),
+    ("lab", "lab_bar"),
+    ("train_a", "long_bar"),
+    ("eval", "triangle"),
+]
+TIGHT = [
+    ("tight_door", "rect_panel"),
+    ("tight_corner", "rect_panel"),
+    ("l_corridor", "lab_bar"),
+    ("tight_door", "l_panel"),
+    ("tight_corner", "l_panel"),
+    ("l_corridor", "long_bar"),
+    ("tight_door", "rect_panel"),
+    ("tight_corner", "rect_panel"),
+    ("l_corridor", "lab_bar"),
+    ("l_corridor", "rect_panel"),
+]
 """The tight scenes (assets/scenes): `tight_door`, a 0.73 m door through a 0.3 m wall, and
 `tight_corner`, a 0.73 m door through a 0.4 m wall next to a side wall, both 10 cm wider
 than rect_panel's 0.63 m across its handles and with tables close to the wall; and

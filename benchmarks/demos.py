@@ -37,14 +37,23 @@ def main():
         summary = collect(load_split(args.split), folder, options)
         traj = Path(summary["trajectory"])
         steps = [e["elapsed_steps"] for e in json.loads(traj.with_suffix(".json").read_text())["episodes"]]
-        drift = {name: replay(traj, "state", use_first_env_state=first, quiet=True) for name, first in
-                 (("action_replay", False), ("first_state_replay", True))}  # fmt: skip
-    print(json.dumps({
-        **{k: summary[k] for k in ("demonstrations", "seconds_per_demo", "cpu_seconds_per_demo", "bytes_per_episode")},
-        "steps_per_episode": float(np.mean(steps)) if steps else None,
-        **{name: {k: r[k] for k in ("episodes", "replay_successes", "object_drift_max_m", "object_final_error_max_m")} for name, r in drift.items()},
-        "provenance": provenance(split=args.split, limit=args.limit, per_scenario=args.per_scenario, seed=args.seed),
-    }))  # fmt: skip
+        drift = {
+            name: replay(traj, "state", use_first_env_state=first, quiet=True)
+            for name, first in (("action_replay", False), ("first_state_replay", True))
+        }
+    print(
+        json.dumps(
+            {
+                **{k: summary[k] for k in ("demonstrations", "seconds_per_demo", "cpu_seconds_per_demo", "bytes_per_episode")},
+                "steps_per_episode": float(np.mean(steps)) if steps else None,
+                **{
+                    name: {k: r[k] for k in ("episodes", "replay_successes", "object_drift_max_m", "object_final_error_max_m")}
+                    for name, r in drift.items()
+                },
+                "provenance": provenance(split=args.split, limit=args.limit, per_scenario=args.per_scenario, seed=args.seed),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -18,18 +18,28 @@ import time
 
 import numpy as np
 
-from common import TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, provenance
 from cograsp_ms.execution import execute_pair
 from cograsp_ms.planning.planner import FAST
+from common import TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, provenance
 
 
 def run_half(entries, n: int, rng: np.random.Generator, swinging: bool) -> list[dict]:
     runs = []
     for s in itertools.islice(feasible_pairs(entries, rng, swinging), n):
         result, _ = execute_pair(s.scenario, s.i, s.j, oracle=s.oracle)
-        runs.append(dict(scene=s.scenario.scene.name, object=s.scenario.obj.name, table=s.scenario.table, yaw=round(s.scenario.yaw, 4),
-                         pair=[s.i, s.j], swings=s.plan.swings, fallback=s.fallback, plan_clearance_m=round(s.clearance_m, 4),
-                         **result.to_json()))  # fmt: skip
+        runs.append(
+            dict(
+                scene=s.scenario.scene.name,
+                object=s.scenario.obj.name,
+                table=s.scenario.table,
+                yaw=round(s.scenario.yaw, 4),
+                pair=[s.i, s.j],
+                swings=s.plan.swings,
+                fallback=s.fallback,
+                plan_clearance_m=round(s.clearance_m, 4),
+                **result.to_json(),
+            )
+        )
         print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
     return runs
 
@@ -62,8 +72,10 @@ def main():
     args = parser.parse_args()
     start = time.perf_counter()
     # each half has its own generator, so a half runs the same pairs whatever the other's size
-    halves = {"tight": run_half(TIGHT, args.tight, np.random.default_rng([args.seed, 1]), args.swinging),
-              "shipped": run_half(TRAINING_SCENARIOS, args.shipped, np.random.default_rng(args.seed), args.swinging)}  # fmt: skip
+    halves = {
+        "tight": run_half(TIGHT, args.tight, np.random.default_rng([args.seed, 1]), args.swinging),
+        "shipped": run_half(TRAINING_SCENARIOS, args.shipped, np.random.default_rng(args.seed), args.swinging),
+    }
     out = {name: summary(runs) for name, runs in halves.items()}
     out["all"] = summary(halves["tight"] + halves["shipped"])
     out["wall_seconds"] = round(time.perf_counter() - start, 1)

@@ -27,8 +27,17 @@ def main():
     for i, j in feasible[: args.runs]:
         result, _ = execute_pair(scenario, int(i), int(j), oracle=oracle)
         sim, wall = sim + result.sim_seconds, wall + result.wall_seconds
-    print(json.dumps({"runs": int(min(args.runs, len(feasible))), "sim_seconds": sim, "wall_seconds": wall, "real_time_factor": sim / wall,
-                      "provenance": provenance(scenario, oracle.planner.config)}))
+    print(
+        json.dumps(
+            {
+                "runs": int(min(args.runs, len(feasible))),
+                "sim_seconds": sim,
+                "wall_seconds": wall,
+                "real_time_factor": sim / wall,
+                "provenance": provenance(scenario, oracle.planner.config),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -36,16 +36,32 @@ def main():
     for entry in chosen:
         _, render_seconds = renderer.render(entry)
         record = label_record(entry, FAST)
-        rows.append(dict(key=entry.key(), m=len(record["G"]), render_s=render_seconds, candidates_s=record["candidate_seconds"],
-                         label_s=record["label_seconds"]))  # fmt: skip
+        rows.append(
+            dict(
+                key=entry.key(),
+                m=len(record["G"]),
+                render_s=render_seconds,
+                candidates_s=record["candidate_seconds"],
+                label_s=record["label_seconds"],
+            )
+        )
     renderer.close()
     total = sum(r["render_s"] + r["candidates_s"] + r["label_s"] for r in rows)
     mean = {k: float(np.mean([r[k] for r in rows])) for k in ("render_s", "candidates_s", "label_s")}
-    print(json.dumps({
-        "split": split.name, "scenarios": len(rows), "scenarios_per_minute_per_core": 60 * len(rows) / total,
-        "mean_seconds": mean, "label_seconds_p95": float(np.percentile([r["label_s"] for r in rows], 95)),
-        "renderer_startup_s": startup, "per_scenario": rows, "provenance": provenance(planner_config=FAST, seed=args.seed),
-    }))  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "split": split.name,
+                "scenarios": len(rows),
+                "scenarios_per_minute_per_core": 60 * len(rows) / total,
+                "mean_seconds": mean,
+                "label_seconds_p95": float(np.percentile([r["label_s"] for r in rows], 95)),
+                "renderer_startup_s": startup,
+                "per_scenario": rows,
+                "provenance": provenance(planner_config=FAST, seed=args.seed),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

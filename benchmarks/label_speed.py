@@ -21,14 +21,13 @@ from dataclasses import replace
 
 import numpy as np
 
-from common import TIGHT
-
 from cograsp_ms import specs
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.planner import FAST
 from cograsp_ms.provenance import provenance
 from cograsp_ms.scenario import Scenario
+from common import TIGHT
 
 
 def main():
@@ -55,24 +54,41 @@ def main():
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
         m = len(candidates)
         pairs = m * (m - 1)
-        rows.append(dict(scene=scene, object=obj, table=table, yaw=yaw, m=m, pairs=pairs, feasible=int(labels.S.sum()), seconds=round(seconds, 3),
-                         cpu_seconds=round(cpu, 3), ms_per_pair=1000 * seconds / max(pairs, 1), reasons=labels.reasons))  # fmt: skip
+        rows.append(
+            dict(
+                scene=scene,
+                object=obj,
+                table=table,
+                yaw=yaw,
+                m=m,
+                pairs=pairs,
+                feasible=int(labels.S.sum()),
+                seconds=round(seconds, 3),
+                cpu_seconds=round(cpu, 3),
+                ms_per_pair=1000 * seconds / max(pairs, 1),
+                reasons=labels.reasons,
+            )
+        )
     per_pair = np.array([r["ms_per_pair"] for r in rows])
     total_pairs = sum(r["pairs"] for r in rows)
-    print(json.dumps({
-        "scenarios": len(rows),
-        "pairs": total_pairs,
-        "ms_per_pair_median": float(np.median(per_pair)),
-        "ms_per_pair_p95": float(np.percentile(per_pair, 95)),
-        "seconds_per_scenario_mean": float(np.mean([r["seconds"] for r in rows])),
-        "seconds_per_scenario_p95": float(np.percentile([r["seconds"] for r in rows], 95)),
-        "cpu_seconds_per_scenario_mean": float(np.mean([r["cpu_seconds"] for r in rows])),
-        "cpu_seconds_per_scenario_p95": float(np.percentile([r["cpu_seconds"] for r in rows], 95)),
-        "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
-        "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
-        "per_scenario": rows,
-        "provenance": provenance(planner_config=config, seed=args.seed, tight=args.tight),
-    }))
+    print(
+        json.dumps(
+            {
+                "scenarios": len(rows),
+                "pairs": total_pairs,
+                "ms_per_pair_median": float(np.median(per_pair)),
+                "ms_per_pair_p95": float(np.percentile(per_pair, 95)),
+                "seconds_per_scenario_mean": float(np.mean([r["seconds"] for r in rows])),
+                "seconds_per_scenario_p95": float(np.percentile([r["seconds"] for r in rows], 95)),
+                "cpu_seconds_per_scenario_mean": float(np.mean([r["cpu_seconds"] for r in rows])),
+                "cpu_seconds_per_scenario_p95": float(np.percentile([r["cpu_seconds"] for r in rows], 95)),
+                "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
+                "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
+                "per_scenario": rows,
+                "provenance": provenance(planner_config=config, seed=args.seed, tight=args.tight),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -75,15 +75,30 @@ def main():
         A = model.affinity(image, V, G, handle).numpy()
     ordering, ordering_cpu = timed(lambda: ranked_pairs(A), args.repeats)
     median = lambda x: float(np.median(x))  # noqa: E731
-    print(json.dumps({
-        "m": args.m, "threads": 1, "map_size": model.config.map_size, "map_encoder": model.config.map_encoder,
-        "seconds_median": median(whole), "seconds_p90": float(np.percentile(whole, 90)), "cpu_seconds_median": median(whole_cpu),
-        "top5_seconds_median": median(top5), "map_encoding_seconds_median": median(encode), "map_encoding_cpu_seconds_median": median(encode_cpu),
-        "ranking_seconds_median": median(ordering), "ranking_cpu_seconds_median": median(ordering_cpu),
-        "target_seconds": TARGET_SECONDS, "meets_target": bool(median(whole) <= TARGET_SECONDS),
-        "load_average_1min": os.getloadavg()[0], "cpu_count": os.cpu_count(), "model": args.model,
-        "provenance": provenance(),
-    }))  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "m": args.m,
+                "threads": 1,
+                "map_size": model.config.map_size,
+                "map_encoder": model.config.map_encoder,
+                "seconds_median": median(whole),
+                "seconds_p90": float(np.percentile(whole, 90)),
+                "cpu_seconds_median": median(whole_cpu),
+                "top5_seconds_median": median(top5),
+                "map_encoding_seconds_median": median(encode),
+                "map_encoding_cpu_seconds_median": median(encode_cpu),
+                "ranking_seconds_median": median(ordering),
+                "ranking_cpu_seconds_median": median(ordering_cpu),
+                "target_seconds": TARGET_SECONDS,
+                "meets_target": bool(median(whole) <= TARGET_SECONDS),
+                "load_average_1min": os.getloadavg()[0],
+                "cpu_count": os.cpu_count(),
+                "model": args.model,
+                "provenance": provenance(),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -23,11 +23,11 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from common import SHIPPED, TIGHT, needs_planning, provenance, random_scenario
 from cograsp_ms.candidates import Candidate, grasp_candidates
 from cograsp_ms.planning.planner import FAST, REFERENCE, PlannerConfig, TransportPlanner
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
+from common import SHIPPED, TIGHT, needs_planning, provenance, random_scenario
 
 
 @dataclass
@@ -72,14 +72,33 @@ def compare(draws: list[Draw], config: PlannerConfig = FAST, reference_config: P
         for i, j in d.pairs:
             fast, fast_reason = planner.plan(i, j)
             ref, ref_reason = reference.plan(i, j)
-            rows.append(dict(scene=d.scenario.scene.name, object=d.scenario.obj.name, table=d.scenario.table,
-                             yaw=round(d.scenario.yaw, 4), pair=[i, j], fast=fast is not None, reference=ref is not None,
-                             fast_reason=fast_reason, reference_reason=ref_reason,
-                             fallback=planner.on_fine_lattice(i) or planner.on_fine_lattice(j),
-                             fast_clearance_m=None if fast is None else round(fast.verify(d.scenario).min_clearance_m, 4)))  # fmt: skip
+            rows.append(
+                dict(
+                    scene=d.scenario.scene.name,
+                    object=d.scenario.obj.name,
+                    table=d.scenario.table,
+                    yaw=round(d.scenario.yaw, 4),
+                    pair=[i, j],
+                    fast=fast is not None,
+                    reference=ref is not None,
+                    fast_reason=fast_reason,
+                    reference_reason=ref_reason,
+                    fallback=planner.on_fine_lattice(i) or planner.on_fine_lattice(j),
+                    fast_clearance_m=None if fast is None else round(fast.verify(d.scenario).min_clearance_m, 4),
+                )
+            )
         del planner, reference  # freed before the next scenario builds its own, not after
-        print(json.dumps(dict(scenario=scenarios[-1], seconds=round(time.perf_counter() - start, 1),
-                              disagreements=[r["pair"] for r in rows[first:] if r["fast"] != r["reference"]])), file=sys.stderr, flush=True)  # fmt: skip
+        print(
+            json.dumps(
+                dict(
+                    scenario=scenarios[-1],
+                    seconds=round(time.perf_counter() - start, 1),
+                    disagreements=[r["pair"] for r in rows[first:] if r["fast"] != r["reference"]],
+                )
+            ),
+            file=sys.stderr,
+            flush=True,
+        )
     fast_only = [r for r in rows if r["fast"] and not r["reference"]]
     ref_only = [r for r in rows if r["reference"] and not r["fast"]]
     return {

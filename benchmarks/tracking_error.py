@@ -10,7 +10,8 @@ max, p50, p95 and p99 of the object's and the bases' planar position and yaw err
 run's outcome and maxima; provenance. `--loop both` runs every pair with and without
 the executor's closed loop on the object (before and after closing it), keyed
 closed_loop / open_loop.
-Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0] [--loop closed|open|both] [--tight]
+Run (one core): nice taskset -c 0 .venv/bin/python benchmarks/tracking_error.py [--pairs 30] [--swinging 10] [--seed 0]
+    [--loop closed|open|both] [--tight]
 """
 
 import argparse
@@ -21,9 +22,9 @@ import time
 
 import numpy as np
 
-from common import TIGHT, TRAINING_SCENARIOS, feasible_pairs, provenance
 from cograsp_ms.execution import execute_pair
 from cograsp_ms.policies.transport_executor import PHASES, Tracking
+from common import TIGHT, TRAINING_SCENARIOS, feasible_pairs, provenance
 
 STATS = ("max", "p50", "p95", "p99")
 
@@ -85,14 +86,28 @@ def main():
             result, _ = execute_pair(scenario, i, j, oracle=oracle, object_feedback=feedback)
             tracks["swinging" if plan.swings else "rigid"].append(result.tracking)
             summary = {k: v for k, v in result.to_json().items() if k != "tracking_by_phase"}
-            runs.append(dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4),
-                             pair=[i, j], swings=plan.swings, object_feedback=feedback, **summary))  # fmt: skip
+            runs.append(
+                dict(
+                    scene=scenario.scene.name,
+                    object=scenario.obj.name,
+                    table=scenario.table,
+                    yaw=round(scenario.yaw, 4),
+                    pair=[i, j],
+                    swings=plan.swings,
+                    object_feedback=feedback,
+                    **summary,
+                )
+            )
             print(json.dumps(runs[-1]), flush=True, file=sys.stderr)
-    print(json.dumps({
-        **{("closed_loop" if feedback else "open_loop"): report(*setting) for feedback, setting in settings.items()},
-        "wall_seconds": round(time.perf_counter() - start, 1),
-        "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed, loop=args.loop, tight=args.tight),
-    }))  # fmt: skip
+    print(
+        json.dumps(
+            {
+                **{("closed_loop" if feedback else "open_loop"): report(*setting) for feedback, setting in settings.items()},
+                "wall_seconds": round(time.perf_counter() - start, 1),
+                "provenance": provenance(pairs=args.pairs, swinging=args.swinging, seed=args.seed, loop=args.loop, tight=args.tight),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -39,8 +39,15 @@ def scenario(m: int, seed: int) -> dict:
     S = np.triu(rng.random((m, m)) < 0.26, 1)
     S = (S | S.T) & (handle[:, None] != handle[None, :])
     image = torch.from_numpy(rng.integers(0, 256, (3, 224, 224), dtype=np.uint8))
-    return with_prepared({"map": image, "V": torch.tensor(V, dtype=torch.float32), "G": torch.tensor(G, dtype=torch.float32),
-                          "handle": torch.from_numpy(handle), "S": torch.from_numpy(S)})  # fmt: skip
+    return with_prepared(
+        {
+            "map": image,
+            "V": torch.tensor(V, dtype=torch.float32),
+            "G": torch.tensor(G, dtype=torch.float32),
+            "handle": torch.from_numpy(handle),
+            "S": torch.from_numpy(S),
+        }
+    )
 
 
 def main():
@@ -59,11 +66,22 @@ def main():
         with open(os.path.join(out, "metrics.csv")) as f:
             epoch_seconds = [float(line.split(",")[-1]) for line in f.read().splitlines()[1:]]
     per_epoch = float(np.median(epoch_seconds))
-    print(json.dumps({"scenarios": args.scenarios, "m": args.m, "epochs": summary["epochs"], "steps_per_epoch": steps,
-                      "seconds_per_epoch": round(per_epoch, 2), "ms_per_step": round(1000 * per_epoch / steps, 1),
-                      "seconds_total": round(total, 1),
-                      "minutes_83_epochs_train_split": round(83 * per_epoch * TRAIN_SCENARIOS / args.scenarios / 60, 1),
-                      "load_average": os.getloadavg()[0], "provenance": provenance()}))  # fmt: skip
+    print(
+        json.dumps(
+            {
+                "scenarios": args.scenarios,
+                "m": args.m,
+                "epochs": summary["epochs"],
+                "steps_per_epoch": steps,
+                "seconds_per_epoch": round(per_epoch, 2),
+                "ms_per_step": round(1000 * per_epoch / steps, 1),
+                "seconds_total": round(total, 1),
+                "minutes_83_epochs_train_split": round(83 * per_epoch * TRAIN_SCENARIOS / args.scenarios / 60, 1),
+                "load_average": os.getloadavg()[0],
+                "provenance": provenance(),
+            }
+        )
+    )
 
 
 if __name__ == "__main__":

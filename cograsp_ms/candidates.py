@@ -100,8 +100,9 @@ def _candidates_of(scenario: Scenario, ks: np.ndarray, neighbours: _Neighbours) 
         shapely.prepare(scenario.walls)
         arm = _strips(base[keep], grasp[keep], GRIPPER_HALF_WIDTH)
         clear &= ~(shapely.intersects(scenario.walls, corridor) | shapely.intersects(scenario.walls, arm))
-    return [Candidate(float(base[n, 0]), float(base[n, 1]), float(grasp[n, 0]), float(grasp[n, 1]), float(yaw[n]), int(handle[n]))
-            for n in keep[clear]]  # fmt: skip
+    return [
+        Candidate(float(base[n, 0]), float(base[n, 1]), float(grasp[n, 0]), float(grasp[n, 1]), float(yaw[n]), int(handle[n])) for n in keep[clear]
+    ]
 
 
 def _strips(start: np.ndarray, end: np.ndarray, half_width: float) -> np.ndarray:

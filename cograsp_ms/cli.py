@@ -35,8 +35,13 @@ def _add_output(parser: argparse.ArgumentParser, flag: str, folder: bool = False
 def _add_video_size(parser: argparse.ArgumentParser) -> None:
     from cograsp_ms.recording import VIDEO_SIZE
 
-    parser.add_argument("--video-size", type=video_size, default=VIDEO_SIZE, metavar="WxH",
-                        help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]}; rendering on the CPU costs by the pixel)")  # fmt: skip
+    parser.add_argument(
+        "--video-size",
+        type=video_size,
+        default=VIDEO_SIZE,
+        metavar="WxH",
+        help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]}; rendering on the CPU costs by the pixel)",
+    )
 
 
 def _check_outputs(args) -> None:
@@ -135,10 +140,18 @@ def _label(args) -> dict:
         elif feasible == 0:
             print(f"no feasible pair: none of the {pairs} ordered pairs of {m} candidates can carry the object to the goal")
         else:
-            print(f"{feasible} of {pairs} ordered pairs feasible ({m} candidates; {swinging} need a base to swing "
-                  f"about its handle), {labels.seconds:.1f} s")  # fmt: skip
-    return {"m": m, "pairs": pairs, "feasible": feasible, "swinging": swinging, "seconds": labels.seconds,
-            "ms_per_pair": 1000 * labels.seconds / pairs if pairs else None}  # fmt: skip
+            print(
+                f"{feasible} of {pairs} ordered pairs feasible ({m} candidates; {swinging} need a base to swing "
+                f"about its handle), {labels.seconds:.1f} s"
+            )
+    return {
+        "m": m,
+        "pairs": pairs,
+        "feasible": feasible,
+        "swinging": swinging,
+        "seconds": labels.seconds,
+        "ms_per_pair": 1000 * labels.seconds / pairs if pairs else None,
+    }
 
 
 def _plan(args) -> dict:
@@ -169,10 +182,18 @@ def _plan(args) -> dict:
         save_figure(fig, args.plot)
     if not args.json:
         formation = "flexible (a base swings about its handle)" if plan.swings else "rigid"
-        print(f"pair ({i}, {j}) {reason}: {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance "
-              f"{check.min_clearance_m * 100:.1f} cm, {formation} formation")  # fmt: skip
-    return {"feasible": bool(check.ok), "reason": reason, "duration_s": trajectory.duration,
-            "segments": plan.path.segments, "min_clearance_m": check.min_clearance_m, "swings": plan.swings}  # fmt: skip
+        print(
+            f"pair ({i}, {j}) {reason}: {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance "
+            f"{check.min_clearance_m * 100:.1f} cm, {formation} formation"
+        )
+    return {
+        "feasible": bool(check.ok),
+        "reason": reason,
+        "duration_s": trajectory.duration,
+        "segments": plan.path.segments,
+        "min_clearance_m": check.min_clearance_m,
+        "swings": plan.swings,
+    }
 
 
 def _execute(args) -> dict:
@@ -191,9 +212,10 @@ def _execution_line(i: int, j: int, result, video) -> str:
     """What a run measured, or, where nothing ran, why the planner found no plan."""
     if result.plan_reason is not None:
         return f"pair ({i}, {j}): {result.reason} ({result.plan_reason})"
-    return (f"pair ({i}, {j}): {result.reason}; slip {result.max_slip_m * 1000:.1f} mm, reach "
-            f"{result.reach_min_m:.3f}-{result.reach_max_m:.3f} m, goal error {result.final_pos_err_m:.3f} m"
-            + (f"; video {video}" if video else ""))  # fmt: skip
+    return (
+        f"pair ({i}, {j}): {result.reason}; slip {result.max_slip_m * 1000:.1f} mm, reach "
+        f"{result.reach_min_m:.3f}-{result.reach_max_m:.3f} m, goal error {result.final_pos_err_m:.3f} m" + (f"; video {video}" if video else "")
+    )
 
 
 def _demo(args) -> dict:

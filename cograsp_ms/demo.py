@@ -48,11 +48,20 @@ def run_demo(out: str | Path, video_size: tuple[int, int] = VIDEO_SIZE) -> dict:
     plan, _ = query.plan(*last["pair"])
     png = write_summary_png(Path(out) / "summary.png", scenario, candidates, map_image, ranked, plan, last)
     summary = {
-        "scenario": entry.key(), "model": str(BUNDLED_MODEL.name), "candidates": len(candidates), "top_pairs": [list(p) for p in ranked],
-        "pair": last["pair"], "success": episode["success"], "reason": last["reason"], "attempts": episode["attempts"],
-        "planner_calls": episode["planner_calls"], "video": last.get("video"), "summary_png": png, "seconds": time.perf_counter() - start,
+        "scenario": entry.key(),
+        "model": str(BUNDLED_MODEL.name),
+        "candidates": len(candidates),
+        "top_pairs": [list(p) for p in ranked],
+        "pair": last["pair"],
+        "success": episode["success"],
+        "reason": last["reason"],
+        "attempts": episode["attempts"],
+        "planner_calls": episode["planner_calls"],
+        "video": last.get("video"),
+        "summary_png": png,
+        "seconds": time.perf_counter() - start,
         "provenance": oracle.planner.provenance,
-    }  # fmt: skip
+    }
     write_json_atomic(Path(out) / "summary.json", summary)
     return summary
 

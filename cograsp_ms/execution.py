@@ -8,8 +8,8 @@ import gymnasium as gym
 
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.trajectory import timed
-from cograsp_ms.recording import VIDEO_SIZE, Filming
 from cograsp_ms.policies.transport_executor import ExecutionResult, TransportExecutor
+from cograsp_ms.recording import VIDEO_SIZE, Filming
 from cograsp_ms.scenario import Scenario
 from cograsp_ms.video import Legible, VideoSettings
 
@@ -17,15 +17,31 @@ from cograsp_ms.video import Legible, VideoSettings
 def make_env(scenario: Scenario, robot_poses, render: bool, render_size: tuple[int, int] | None = None):
     cameras = {} if render_size is None else dict(human_render_camera_configs=dict(width=render_size[0], height=render_size[1]))
     return gym.make(
-        "CoGraspTransport-v1", scene=scenario.scene.source, object=scenario.obj.source, table=scenario.table,
-        yaw_rad=scenario.yaw, robot_poses=[list(p) for p in robot_poses], control_mode="pd_joint_pos_base_pose",
-        obs_mode="state", render_mode="rgb_array" if render else None, sim_backend="cpu",
-        render_backend="cpu" if render else "none", max_episode_steps=1_000_000, **cameras,
-    )  # fmt: skip
+        "CoGraspTransport-v1",
+        scene=scenario.scene.source,
+        object=scenario.obj.source,
+        table=scenario.table,
+        yaw_rad=scenario.yaw,
+        robot_poses=[list(p) for p in robot_poses],
+        control_mode="pd_joint_pos_base_pose",
+        obs_mode="state",
+        render_mode="rgb_array" if render else None,
+        sim_backend="cpu",
+        render_backend="cpu" if render else "none",
+        max_episode_steps=1_000_000,
+        **cameras,
+    )
 
 
-def execute_pair(scenario: Scenario, i: int, j: int, video_dir: str | Path | None = None, oracle: FeasibilityOracle | None = None,
-                 object_feedback: bool = True, video_size: tuple[int, int] = VIDEO_SIZE):  # fmt: skip
+def execute_pair(
+    scenario: Scenario,
+    i: int,
+    j: int,
+    video_dir: str | Path | None = None,
+    oracle: FeasibilityOracle | None = None,
+    object_feedback: bool = True,
+    video_size: tuple[int, int] = VIDEO_SIZE,
+):
     """(ExecutionResult, video path or None); `object_feedback`: the executor's closed loop on the object."""
     oracle = oracle or FeasibilityOracle(scenario)
     plan, reason = oracle.plan(i, j)

@@ -28,8 +28,12 @@ class Labels:
     codes: np.ndarray | None = None  # (m, m) int8: Reason.code of every ordered pair
 
     def to_json(self) -> dict:
-        return {"candidates": [c.as_list() for c in self.candidates], "S": self.S.astype(int).tolist(),
-                "reasons": {str(r): n for r, n in self.reasons.items()}, "provenance": self.provenance}  # fmt: skip
+        return {
+            "candidates": [c.as_list() for c in self.candidates],
+            "S": self.S.astype(int).tolist(),
+            "reasons": {str(r): n for r, n in self.reasons.items()},
+            "provenance": self.provenance,
+        }
 
 
 class FeasibilityOracle:

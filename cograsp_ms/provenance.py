@@ -28,7 +28,9 @@ def code_info() -> dict:
     commit, dirty = None, None
     try:
         commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=root, capture_output=True, text=True, timeout=10, check=True).stdout.strip()
-        status = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True, text=True, timeout=10, check=True)
+        status = subprocess.run(
+            ["git", "status", "--porcelain", "--untracked-files=no"], cwd=root, capture_output=True, text=True, timeout=10, check=True
+        )
         dirty = bool(status.stdout.strip())
     except (OSError, subprocess.SubprocessError):
         pass
@@ -53,10 +55,15 @@ def file_sha256(path: str | Path) -> str:
 def scenario_info(scenario) -> dict:
     """The scenario's parameters, with each spec file named by path and content hash."""
     return {
-        "scene": scenario.scene.name, "scene_file": scenario.scene.source, "scene_sha256": file_sha256(scenario.scene.source),
-        "object": scenario.obj.name, "object_file": scenario.obj.source, "object_sha256": file_sha256(scenario.obj.source),
-        "table": scenario.table, "yaw_rad": scenario.yaw,
-    }  # fmt: skip
+        "scene": scenario.scene.name,
+        "scene_file": scenario.scene.source,
+        "scene_sha256": file_sha256(scenario.scene.source),
+        "object": scenario.obj.name,
+        "object_file": scenario.obj.source,
+        "object_sha256": file_sha256(scenario.obj.source),
+        "table": scenario.table,
+        "yaw_rad": scenario.yaw,
+    }
 
 
 def provenance(scenario=None, planner_config=None, **extra) -> dict:

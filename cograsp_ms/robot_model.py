@@ -8,7 +8,7 @@ holonomic base (x, y, yaw) and the fixed base-link height of the URDF.
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
-from functools import lru_cache
+from functools import cache, lru_cache
 
 import numpy as np
 
@@ -48,7 +48,7 @@ def arm_chain() -> SerialChain:
     return SerialChain(ROBOT_URDF, "base_link", "tcp")
 
 
-@lru_cache(maxsize=None)
+@cache
 def _urdf_joint(name: str) -> ET.Element:
     for joint in ET.parse(str(ROBOT_URDF)).getroot().iter("joint"):
         if joint.get("name") == name:
@@ -129,10 +129,7 @@ def solve_arm_ik(base_xy_yaw, tcp_target_world: np.ndarray, seed=None) -> IKResu
 
 def solve_horizontal_grasp(base_xy_yaw, point, approach_yaw: float, seed=None) -> IKResult:
     """IK for a horizontal grasp of a vertical handle; tries both finger orientations."""
-    results = [
-        solve_arm_ik(base_xy_yaw, horizontal_grasp_pose(point, approach_yaw, sign), seed)
-        for sign in (1.0, -1.0)
-    ]
+    results = [solve_arm_ik(base_xy_yaw, horizontal_grasp_pose(point, approach_yaw, sign), seed) for sign in (1.0, -1.0)]
     reachable = [r for r in results if r.reachable]
     if not reachable:
         return min(results, key=lambda r: r.position_error)
@@ -171,8 +168,6 @@ def arm_only_urdf(root_link: str = "arm_base_link") -> str:
     return str(out)
 
 
-
-
 FOOTPRINT_CORNERS = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]]) * np.array(FOOTPRINT) / 2
 """The footprint's corners in the base frame, counter-clockwise, (4, 2)."""
 
@@ -184,8 +179,6 @@ def footprint_polygon(base_xy_yaw):
     x, y, yaw = (float(v) for v in base_xy_yaw)
     c, s = np.cos(yaw), np.sin(yaw)
     return Polygon(FOOTPRINT_CORNERS @ np.array([[c, s], [-s, c]]) + [x, y])
-
-
 
 
 def arm_clear_of_chassis(arm_q, clearance: float = 0.01) -> bool:

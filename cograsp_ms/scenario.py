@@ -20,7 +20,6 @@ from cograsp_ms import robot_model
 from cograsp_ms.planning.formation import transform_points
 from cograsp_ms.specs import TABLE_CLEARANCE, ObjectSpec, Room, SceneSpec, SpecError, load_object, load_scene
 
-
 KEYWORDS = {"table": "table", "yaw": "yaw", "yaw_rad": "yaw_rad"}
 FLAGS = {"table": "--table", "yaw": "--yaw", "yaw_rad": "--yaw-rad"}
 
@@ -44,8 +43,7 @@ class Scenario:
     yaw: float
 
     @classmethod
-    def load(cls, scene: str, obj: str, table: int, yaw_index: int | None = None, yaw_rad: float | None = None,
-             flags: bool = False) -> Scenario:  # fmt: skip
+    def load(cls, scene: str, obj: str, table: int, yaw_index: int | None = None, yaw_rad: float | None = None, flags: bool = False) -> Scenario:
         """From shipped names or spec paths; the yaw is an index into the scene's grid or
         radians. Errors name the Python keywords (table, yaw, yaw_rad), or with `flags` the
         command line's (--table, --yaw, --yaw-rad)."""
@@ -150,8 +148,7 @@ class Scenario:
         octagon = Point(0, 0).buffer(1.0, quad_segs=2)
         scale = 1.0 / np.cos(np.pi / 8)
         return [self.obj.shape] + [
-            affinity.translate(affinity.scale(octagon, h.radius * scale, h.radius * scale, origin=(0, 0)), *h.position)
-            for h in self.obj.handles
+            affinity.translate(affinity.scale(octagon, h.radius * scale, h.radius * scale, origin=(0, 0)), *h.position) for h in self.obj.handles
         ]
 
     def object_shape(self, pose=None) -> Polygon:

@@ -15,9 +15,16 @@ from cograsp_ms.scenario import Scenario
 def render_views(scenario: Scenario):
     """(map-camera RGB, overview RGB) rendered by CoGraspTransport-v1 on the CPU."""
     env = gym.make(
-        "CoGraspTransport-v1", scene=scenario.scene.source, object=scenario.obj.source, table=scenario.table,
-        yaw_rad=scenario.yaw, obs_mode="rgb", render_mode="rgb_array", sim_backend="cpu", render_backend="cpu",
-    )  # fmt: skip
+        "CoGraspTransport-v1",
+        scene=scenario.scene.source,
+        object=scenario.obj.source,
+        table=scenario.table,
+        yaw_rad=scenario.yaw,
+        obs_mode="rgb",
+        render_mode="rgb_array",
+        sim_backend="cpu",
+        render_backend="cpu",
+    )
     try:
         obs, _ = env.reset(seed=0)
         map_rgb = obs["sensor_data"]["map_camera"]["rgb"][0].cpu().numpy()

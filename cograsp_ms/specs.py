@@ -287,8 +287,11 @@ def load_object(name_or_path: str | Path) -> ObjectSpec:
     polygon = f.polygon("polygon", f.get("polygon"))
     thickness = f.number("thickness", positive=True)
     if thickness > MAX_HANDLE_CENTRE_Z:
-        f.fail("thickness", f"carried by its handles at {robot_model.CARRY_HEIGHT} m, a {thickness:g} m thick panel would not "
-                            f"clear the floor by {TABLE_CLEARANCE} m (at most {MAX_HANDLE_CENTRE_Z:.2f} m)")  # fmt: skip
+        f.fail(
+            "thickness",
+            f"carried by its handles at {robot_model.CARRY_HEIGHT} m, a {thickness:g} m thick panel would not "
+            f"clear the floor by {TABLE_CLEARANCE} m (at most {MAX_HANDLE_CENTRE_Z:.2f} m)",
+        )
     mass = f.number("mass", positive=True)
     if mass > MAX_PAYLOAD:
         f.fail("mass", f"{mass} kg exceeds the two arms' payload of {MAX_PAYLOAD} kg")
@@ -305,8 +308,11 @@ def _handle(h: _Fields) -> Handle:
     position = h.vector("position", h.get("position"), 2)
     radius = h.number("radius", positive=True)
     if radius > MAX_HANDLE_RADIUS:
-        h.fail("radius", f"a {200 * radius:.1f} cm thick handle does not fit the open gripper ({200 * robot_model.GRIPPER_OPEN_TRAVEL:.1f} cm "
-                         f"opening, {100 * GRIP_MARGIN:.0f} cm to spare each side): radius at most {MAX_HANDLE_RADIUS} m")  # fmt: skip
+        h.fail(
+            "radius",
+            f"a {200 * radius:.1f} cm thick handle does not fit the open gripper ({200 * robot_model.GRIPPER_OPEN_TRAVEL:.1f} cm "
+            f"opening, {100 * GRIP_MARGIN:.0f} cm to spare each side): radius at most {MAX_HANDLE_RADIUS} m",
+        )
     return Handle(position, radius, h.number("height", positive=True))
 
 
@@ -319,21 +325,27 @@ def _check_handles(f: _Fields, spec: ObjectSpec) -> None:
     radii = np.array([h.radius for h in spec.handles])
     gaps = shapely.distance(shape.exterior, points)
     if (k := _first(gaps > HANDLE_BOUNDARY_TOLERANCE + BOUNDARY_SLACK)) is not None:
-        f.fail(f"handles[{k}].position", f"handle centre is {gaps[k] * 100:.1f} cm from the object's boundary "
-                                         f"(at most {HANDLE_BOUNDARY_TOLERANCE * 100:.0f} cm)")  # fmt: skip
+        f.fail(
+            f"handles[{k}].position",
+            f"handle centre is {gaps[k] * 100:.1f} cm from the object's boundary (at most {HANDLE_BOUNDARY_TOLERANCE * 100:.0f} cm)",
+        )
     depth = radii - shapely.distance(shape, points)
     needed = np.minimum(radii, HANDLE_MIN_OVERLAP)
     if (k := _first(depth < needed - BOUNDARY_SLACK)) is not None:
         where = f"lies {-depth[k] * 1000:.1f} mm outside the outline" if depth[k] <= 0 else f"overlaps it by only {depth[k] * 1000:.1f} mm"
-        f.fail(f"handles[{k}].position", f"the handle must stand on the panel, but its cylinder {where} "
-                                         f"(at least {needed[k] * 1000:.1f} mm of overlap)")  # fmt: skip
+        f.fail(
+            f"handles[{k}].position", f"the handle must stand on the panel, but its cylinder {where} (at least {needed[k] * 1000:.1f} mm of overlap)"
+        )
     if (pair := _first_overlap(points, radii)) is not None:
         f.fail(f"handles[{pair[0]}].position", f"duplicates handles[{pair[1]}] (the two cylinders overlap)")
     for k in range(len(spec.handles)):
         if (z := spec.handle_centre_z(k)) > MAX_HANDLE_CENTRE_Z:
-            f.fail(f"handles[{k}].height", f"held at its middle at {robot_model.CARRY_HEIGHT} m, a handle this tall puts the object's "
-                                           f"underside at {robot_model.CARRY_HEIGHT - z:.3f} m, less than {TABLE_CLEARANCE} m above the floor "
-                                           f"(thickness + height / 2 at most {MAX_HANDLE_CENTRE_Z:.2f} m)")  # fmt: skip
+            f.fail(
+                f"handles[{k}].height",
+                f"held at its middle at {robot_model.CARRY_HEIGHT} m, a handle this tall puts the object's "
+                f"underside at {robot_model.CARRY_HEIGHT - z:.3f} m, less than {TABLE_CLEARANCE} m above the floor "
+                f"(thickness + height / 2 at most {MAX_HANDLE_CENTRE_Z:.2f} m)",
+            )
 
 
 def _first(mask: np.ndarray) -> int | None:
@@ -374,9 +386,17 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
     for i, pose in enumerate(parking):
         f.inside(f"parking[{i}]", robot_model.footprint_polygon(pose), area, "robot footprint")
     scene = SceneSpec(
-        f.string("name", path.stem), (lo, hi), f.number("wall_height", 1.0, positive=True), walls, rooms, passages,
-        tables, parking, f.integer("orientations", 24, maximum=MAX_ORIENTATIONS), str(path),
-    )  # fmt: skip
+        f.string("name", path.stem),
+        (lo, hi),
+        f.number("wall_height", 1.0, positive=True),
+        walls,
+        rooms,
+        passages,
+        tables,
+        parking,
+        f.integer("orientations", 24, maximum=MAX_ORIENTATIONS),
+        str(path),
+    )
     _check_free_rooms(f, scene)
     return scene
 

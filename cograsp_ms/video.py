@@ -44,8 +44,15 @@ def parse_size(text: str) -> tuple[int, int]:
     """'1280x720' -> (1280, 720); sides are multiples of 16, which the h264 writer would
     otherwise silently pad to."""
     width, sep, height = text.lower().partition("x")
-    if not (sep and width.isdigit() and height.isdigit() and 64 <= int(width) <= 3840 and 64 <= int(height) <= 2160
-            and int(width) % 16 == 0 and int(height) % 16 == 0):  # fmt: skip
+    if not (
+        sep
+        and width.isdigit()
+        and height.isdigit()
+        and 64 <= int(width) <= 3840
+        and 64 <= int(height) <= 2160
+        and int(width) % 16 == 0
+        and int(height) % 16 == 0
+    ):
         raise ValueError(f"expected WIDTHxHEIGHT, multiples of 16 between 64x64 and 3840x2160, got {text!r}")
     return int(width), int(height)
 

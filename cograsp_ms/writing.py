@@ -61,7 +61,7 @@ def remove_stale(target: Path, kind: str) -> None:
     except OSError:
         return
     for leftover in entries:
-        pid = leftover.name[len(stem):].split("-", 1)[0]
+        pid = leftover.name[len(stem) :].split("-", 1)[0]
         if not pid.isdigit() or _alive(int(pid)):
             continue
         if leftover.is_dir() and not leftover.is_symlink():

@@ -145,8 +145,7 @@ class ExecutionResult:
 
     @classmethod
     def infeasible(cls, plan_reason: Reason) -> ExecutionResult:
-        return cls(success=False, reason=Reason.PLAN_INFEASIBLE, task_success=False, task_fail=False, step_failure=None,
-                   plan_reason=plan_reason)  # fmt: skip
+        return cls(success=False, reason=Reason.PLAN_INFEASIBLE, task_success=False, task_fail=False, step_failure=None, plan_reason=plan_reason)
 
     def to_json(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in fields(self) if f.name != "tracking"}
@@ -204,7 +203,9 @@ class TransportExecutor:
 
     def _step(self, check_carry: bool = False):
         action = {
-            f"{a.uid}-{k}": torch.tensor(np.concatenate([self.base_target[k], self.base_velocity[k], self.arm_q[k], [self.gripper[k]]]), dtype=torch.float32)[None]
+            f"{a.uid}-{k}": torch.tensor(
+                np.concatenate([self.base_target[k], self.base_velocity[k], self.arm_q[k], [self.gripper[k]]]), dtype=torch.float32
+            )[None]
             for k, a in enumerate(self.agents)
         }
         _, _, _, _, info = self.env.step(action)
@@ -308,7 +309,7 @@ class TransportExecutor:
         return out
 
     def _phase_labels(self, obj, tracks) -> np.ndarray:
-        """"swing" for carry steps at which some base moves relative to the planned object."""
+        """ "swing" for carry steps at which some base moves relative to the planned object."""
         rates = [np.abs(np.gradient(relative_pose(obj, track), self.dt, axis=0)).max(axis=1) for track in tracks]
         return np.where(np.max(rates, axis=0) > SWING_RATE, "swing", "carry")
 
@@ -386,12 +387,22 @@ class TransportExecutor:
         pos_err = float(np.linalg.norm(self._object_pose()[:2] - np.asarray(self.task.scenario.goal)))
         reason = self.failure or (Reason.OK if task_success else task_failure(verdict))
         return ExecutionResult(
-            success=task_success and self.failure is None, reason=reason, task_success=task_success, task_fail=task_fail,
-            step_failure=self.failure, max_slip_m=self.max_slip, reach_min_m=float(self.reach_min), reach_max_m=float(self.reach_max),
-            final_pos_err_m=pos_err, final_yaw_err_rad=planar_error(pose_delta(self._object_pose(), self.trajectory.object[-1]))[1],
-            **self.tracking.distribution(), tracking_by_phase=self.tracking.by_phase(),
-            sim_seconds=self.steps * self.dt, wall_seconds=wall_seconds, tracking=self.tracking,
-        )  # fmt: skip
+            success=task_success and self.failure is None,
+            reason=reason,
+            task_success=task_success,
+            task_fail=task_fail,
+            step_failure=self.failure,
+            max_slip_m=self.max_slip,
+            reach_min_m=float(self.reach_min),
+            reach_max_m=float(self.reach_max),
+            final_pos_err_m=pos_err,
+            final_yaw_err_rad=planar_error(pose_delta(self._object_pose(), self.trajectory.object[-1]))[1],
+            **self.tracking.distribution(),
+            tracking_by_phase=self.tracking.by_phase(),
+            sim_seconds=self.steps * self.dt,
+            wall_seconds=wall_seconds,
+            tracking=self.tracking,
+        )
 
 
 def task_failure(verdict: dict) -> Reason:

@@ -2,3 +2,5 @@
 
 from .cograsp_transport import CoGraspTransportEnv
 from .handle_lift import HandleLiftEnv
+
+__all__ = ["CoGraspTransportEnv", "HandleLiftEnv"]

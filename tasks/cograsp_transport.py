@@ -5,12 +5,11 @@ from __future__ import annotations
 import difflib
 import numbers
 import os
-from typing import Any, Tuple
+from typing import Any
 
 import numpy as np
 import sapien
 import torch
-
 from mani_skill.agents.multi_agent import MultiAgent
 from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.sensors.camera import CameraConfig
@@ -48,13 +47,24 @@ class CoGraspTransportEnv(BaseEnv):
     """
 
     SUPPORTED_ROBOTS = [("dingo_gen3lite", "dingo_gen3lite")]
-    agent: MultiAgent[Tuple[DingoGen3Lite, DingoGen3Lite]]
+    agent: MultiAgent[tuple[DingoGen3Lite, DingoGen3Lite]]
 
     goal_tolerance = success.GOAL_TOLERANCE
     upright_cos = np.cos(np.deg2rad(success.UPRIGHT_DEG))
 
-    def __init__(self, *args, robot_uids=("dingo_gen3lite", "dingo_gen3lite"), scene="lab", object="lab_bar",
-                 table=0, yaw=None, yaw_rad=None, robot_poses=None, map_size=224, **kwargs):  # fmt: skip
+    def __init__(
+        self,
+        *args,
+        robot_uids=("dingo_gen3lite", "dingo_gen3lite"),
+        scene="lab",
+        object="lab_bar",
+        table=0,
+        yaw=None,
+        yaw_rad=None,
+        robot_poses=None,
+        map_size=224,
+        **kwargs,
+    ):
         if isinstance(map_size, bool) or not isinstance(map_size, numbers.Integral) or map_size < 1:
             raise ValueError(f"map_size: expected a positive integer, got {map_size!r}")
         self.map_size = int(map_size)
@@ -239,10 +249,13 @@ def changed_scenario(current: Scenario | None, change) -> Scenario:
         if key in change and not isinstance(change[key], (str, os.PathLike)):
             raise ValueError(f"{key}: expected a shipped name or a path to a spec file, got {change[key]!r}")
     keep = current is not None and "yaw" not in change
-    return Scenario.load(str(change.get("scene", current.scene.source if current else None)),
-                         str(change.get("object", current.obj.source if current else None)),
-                         change.get("table", current.table if current else 0), yaw_index=change.get("yaw"),
-                         yaw_rad=change.get("yaw_rad", current.yaw if keep else None))  # fmt: skip
+    return Scenario.load(
+        str(change.get("scene", current.scene.source if current else None)),
+        str(change.get("object", current.obj.source if current else None)),
+        change.get("table", current.table if current else 0),
+        yaw_index=change.get("yaw"),
+        yaw_rad=change.get("yaw_rad", current.yaw if keep else None),
+    )
 
 
 def checked_robot_poses(scenario: Scenario, poses) -> np.ndarray:

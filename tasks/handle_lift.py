@@ -5,7 +5,6 @@ from typing import Any
 import numpy as np
 import sapien
 import torch
-
 from mani_skill.envs.sapien_env import BaseEnv
 from mani_skill.sensors.camera import CameraConfig
 from mani_skill.utils import sapien_utils
@@ -93,7 +92,9 @@ class HandleLiftEnv(BaseEnv):
         box.add_box_visual(half_size=self.box_half_size, material=sapien.render.RenderMaterial(base_color=[0.2, 0.4, 0.8, 1]))
         handle_pose = sapien.Pose([0, 0, hz + self.handle_height / 2], UPRIGHT_CYLINDER)
         box.add_cylinder_collision(handle_pose, self.handle_radius, self.handle_height / 2, material=material, density=density)
-        box.add_cylinder_visual(handle_pose, self.handle_radius, self.handle_height / 2, material=sapien.render.RenderMaterial(base_color=[0.95, 0.95, 0.95, 1]))
+        box.add_cylinder_visual(
+            handle_pose, self.handle_radius, self.handle_height / 2, material=sapien.render.RenderMaterial(base_color=[0.95, 0.95, 0.95, 1])
+        )
         self._box_start = [self.stand_x, 0, stand_h + hz]
         box.set_initial_pose(sapien.Pose(self._box_start))
         self.box = box.build(name="box")

@@ -4,10 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 import sapien
-from shapely.geometry import Polygon
-
 from mani_skill.utils.building.ground import build_ground
 from mani_skill.utils.scene_builder.scene_builder import SceneBuilder
+from shapely.geometry import Polygon
 
 from cograsp_ms import prisms
 from cograsp_ms.scenario import Scenario

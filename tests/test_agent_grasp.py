@@ -1,9 +1,9 @@
 """A friction grasp in full physics: drive up, close on the handle, lift 10 cm, hold 5 s."""
 
 import pytest
+from conftest import assert_held_only_by_friction, closing
 
 from cograsp_ms.lift_demo import run_handle_lift
-from conftest import assert_held_only_by_friction, closing
 
 
 @pytest.fixture(scope="module")

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+from conftest import hold_qpos
 
 from cograsp_ms import robot_model
-from conftest import hold_qpos
 
 
 def tcp_in_base(env):

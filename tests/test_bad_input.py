@@ -151,8 +151,19 @@ def test_output_in_a_read_only_folder_writes_nothing(bad, public_dir):
     readonly.mkdir(mode=0o555)
     trajectory = public_dir / "ok.json"
     with unprivileged():
-        line = bad("plan", *LAB, "--pair", 0, 7, "--trajectory-out", trajectory, "--plot", readonly / "p.png",
-                   culprit=("--plot", "cannot write"), watch=public_dir)  # fmt: skip
+        line = bad(
+            "plan",
+            *LAB,
+            "--pair",
+            0,
+            7,
+            "--trajectory-out",
+            trajectory,
+            "--plot",
+            readonly / "p.png",
+            culprit=("--plot", "cannot write"),
+            watch=public_dir,
+        )
         bad("execute", *LAB, "--pair", 0, 7, "--video", readonly / "videos", culprit=("--video", "cannot write"), watch=public_dir)
     assert str(readonly / "p.png") in line
     assert listing(public_dir) == ["ro"]
@@ -223,9 +234,13 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path, moment):
     labels = tmp_path / "labels.json"
     # a user's terminal delivers Ctrl-C to a process that has the default SIGINT action; a
     # suite started in the background of a non-interactive shell would pass on SIG_IGN
-    run = subprocess.Popen([CLI, "label", "--scene", "eval", "--object", "asym_panel", "--labels-out", str(labels)],
-                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
+    run = subprocess.Popen(
+        [CLI, "label", "--scene", "eval", "--object", "asym_panel", "--labels-out", str(labels)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     if isinstance(moment, str):
         wait_until_loaded(run, moment)
     else:
@@ -247,14 +262,16 @@ def test_console_script_reports_bad_pair_in_one_line():
 @pytest.mark.parametrize(
     "edit, culprit",
     [
-        (lambda d: d["rooms"][1].update(polygon=[[8.5, 0.15], [12.0, 0.15], [12.0, 3.85], [8.5, 3.85]], centre=[10.0, 2.0]),
-         ("rooms[1].polygon", "outside the bounds")),
+        (
+            lambda d: d["rooms"][1].update(polygon=[[8.5, 0.15], [12.0, 0.15], [12.0, 3.85], [8.5, 3.85]], centre=[10.0, 2.0]),
+            ("rooms[1].polygon", "outside the bounds"),
+        ),
         (lambda d: d.update(nmae="lab"), ("nmae", "unknown field", "did you mean 'name'")),
         (lambda d: d["tables"][0].update(hieght=0.3), ("tables[0].hieght", "did you mean 'height'")),
         (lambda d: d.update(parking=[[-0.2, 0.7, 0.0], [2.6, 0.7, 0.0]]), ("parking[0]", "outside the bounds")),
         (lambda d: d["tables"][0].update(height=0.35), ("tables[0].height", "too tall", "lab_bar")),
     ],
-)  # fmt: skip
+)
 def test_scene_validation_names_the_scene_field(bad, tmp_path, edit, culprit):
     path = write_spec(tmp_path, edited(SCENE, edit), "scene.json")
     bad("candidates", "--scene", path, "--object", "lab_bar", culprit=(str(path), *culprit))
@@ -272,7 +289,7 @@ def test_scene_validation_names_the_scene_field(bad, tmp_path, edit, culprit):
         (lambda d: d["handles"][3].update(position=[0.0, -0.0462]), ("handles[3].position", "stand on the panel", "1.2 mm outside")),
         (lambda d: d["handles"][6].update(position=[0.0, -0.001]), ("handles[6].position", "duplicates handles[3]")),
     ],
-)  # fmt: skip
+)
 def test_object_validation_names_the_object_field(bad, tmp_path, edit, culprit):
     path = write_spec(tmp_path, edited(OBJECT, edit), "bar.json")
     bad("candidates", "--scene", "lab", "--object", path, culprit=(str(path), *culprit))
@@ -294,8 +311,12 @@ def test_a_thousand_handles_take_seconds(result, tmp_path):
     hx, hy, step = 1.0, 0.6, 0.0125  # a 2 x 1.2 m panel, 3 rows of thin handles along its edge
     grid = [(round(-hx + step * i, 4), round(-hy + step * j, 4)) for i in range(int(2 * hx / step) + 1) for j in range(int(2 * hy / step) + 1)]
     ring = [p for p in grid if min(hx - abs(p[0]), hy - abs(p[1])) < 0.03]
-    obj = {"polygon": [[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]], "thickness": 0.02, "mass": 0.9,
-           "handles": [{"position": p, "radius": 0.002, "height": 0.1} for p in ring]}  # fmt: skip
+    obj = {
+        "polygon": [[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]],
+        "thickness": 0.02,
+        "mass": 0.9,
+        "handles": [{"position": p, "radius": 0.002, "height": 0.1} for p in ring],
+    }
     many = write_spec(tmp_path, obj, "many.json")
     start = time.perf_counter()
     assert result("candidates", "--scene", "lab", "--object", many)[0] == 0 and len(ring) > 1000
@@ -376,8 +397,7 @@ def test_temp_files_are_named_after_their_target_and_leftovers_removed(result, t
     plot = tmp_path / "plot.png"
     with writing.atomic_output(plot) as tmp:
         assert Path(tmp).parent == tmp_path and Path(tmp).name.startswith(f".plot.png.tmp-{os.getpid()}-")
-    dead, alive, other = (f".plot.png.tmp-{dead_pid()}-x1y2.png", f".plot.png.tmp-{os.getpid()}-a1b2.png",
-                          f".other.png.tmp-{dead_pid()}-c3d4.png")  # fmt: skip
+    dead, alive, other = (f".plot.png.tmp-{dead_pid()}-x1y2.png", f".plot.png.tmp-{os.getpid()}-a1b2.png", f".other.png.tmp-{dead_pid()}-c3d4.png")
     for name in (dead, alive, other):
         (tmp_path / name).write_bytes(b"")  # what a killed save_figure leaves: an empty PNG
     assert result("candidates", *LAB, "--plot", plot)[0] == 0
@@ -400,42 +420,45 @@ def test_stale_recording_folders_are_removed(tmp_path):
 SMOKE_OUT = ["generate", "--split", "smoke", "--out", "{tmp}/out.h5"]
 
 
-@pytest.mark.parametrize("argv, culprit", [
-    (SMOKE_OUT + ["--limit", "-1"], "cograsp generate: --limit: expected a positive integer, got '-1'"),
-    (SMOKE_OUT + ["--limit", "0"], "--limit: expected a positive integer"),
-    (SMOKE_OUT + ["--workers", "0"], "--workers: expected a positive integer, got '0'"),
-    (SMOKE_OUT + ["--seed", "nan"], "--seed: expected an integer, got 'nan'"),
-    (SMOKE_OUT + ["--seed", str(10**30)], "--seed: expected a seed in 0..4294967295"),
-    (SMOKE_OUT + ["--seed", "-1"], "--seed: expected a seed"),
-    (SMOKE_OUT + ["--map-size", "0"], "--map-size: expected a positive integer"),
-    (SMOKE_OUT + ["--map-size", "100000"], "--map-size: expected a map size of at most 2048"),
-    (SMOKE_OUT + ["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster answers there"),
-    (SMOKE_OUT + ["--ray", "headnode"], "--ray headnode: expected HOST:PORT"),
-    (["generate", "--split", "smoke"], "the following arguments are required: --out"),
-    (["evaluate", "--split", "smoke", "--k", "0"], "--k: expected a positive integer, got '0'"),
-    (["evaluate", "--split", "smoke", "--seed", "1e3"], "--seed: expected an integer, got '1e3'"),
-    (["evaluate", "--split", "smoke", "--policy-timeout", "-5"], "--policy-timeout: expected a positive number"),
-    (["evaluate", "--split", "smoke", "--policy", "builtins:exit"], "--policy builtins:exit: cannot make the policy (SystemExit"),
-    (["plan", *LAB, "--pair", "0", "1.5"], "--pair: expected an integer, got '1.5'"),
-    (["plan", *LAB, "--table", "x", "--pair", "0", "1"], "--table: expected an integer, got 'x'"),
-    (["show", *LAB, "--yaw-rad", "inf", "--out", "{tmp}/a.png"], "--yaw-rad: expected a finite number, got 'inf'"),
-    (["show", *LAB, "--yaw-rad", "nan", "--out", "{tmp}/a.png"], "--yaw-rad: expected a finite number"),
-    (["demos", "--split", "smoke", "--out", "{tmp}/d", "--obs-mode", "bogus"], "--obs-mode: 'bogus' is not a ManiSkill observation mode"),
-    (["demos", "--split", "smoke", "--out", "{tmp}/d", "--per-scenario", "0"], "--per-scenario: expected a positive integer"),
-    (["replay", "{tmp}/x.h5", "--count", "-2"], "--count: expected a positive integer"),
-    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--epochs", "0"], "--epochs: expected a positive integer"),
-    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--protocol", "leaky"], "--protocol: invalid choice: 'leaky'"),
-    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--threads", "two"], "--threads: expected an integer, got 'two'"),
-    (["pretrain-map", "--data", "x.h5", "--out", "{tmp}/e.pt", "--split-seed", "-3"], "--split-seed: expected a seed"),
-    (["evaluate-model", "--data", "x.h5", "--model", "m.pt", "--split", "validation"], "--split: invalid choice: 'validation'"),
-    (["evaluate-model", "--data", "x.h5", "--model", "m.pt", "--calibrate-by", "table"], "--calibrate-by: invalid choice"),
-    (["dataset-info", "{tmp}"], "a folder, not a dataset file"),
-    (["dataset-info", "{tmp}/missing.h5"], "missing.h5: not a readable CoGrasp-MS dataset (file not found)"),
-    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--lr", "-1"], "cograsp train: error: --lr: expected a positive number"),
-    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--batch-size", "0"], "--batch-size: expected an integer >= 1, got 0"),
-    (["train", "--data", "x.h5", "--out", "{tmp}/r", "--tau", "x"], "--tau: expected a finite number, got 'x'"),
-    (["nonsense"], "cograsp: COMMAND: invalid choice: 'nonsense'"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, culprit",
+    [
+        (SMOKE_OUT + ["--limit", "-1"], "cograsp generate: --limit: expected a positive integer, got '-1'"),
+        (SMOKE_OUT + ["--limit", "0"], "--limit: expected a positive integer"),
+        (SMOKE_OUT + ["--workers", "0"], "--workers: expected a positive integer, got '0'"),
+        (SMOKE_OUT + ["--seed", "nan"], "--seed: expected an integer, got 'nan'"),
+        (SMOKE_OUT + ["--seed", str(10**30)], "--seed: expected a seed in 0..4294967295"),
+        (SMOKE_OUT + ["--seed", "-1"], "--seed: expected a seed"),
+        (SMOKE_OUT + ["--map-size", "0"], "--map-size: expected a positive integer"),
+        (SMOKE_OUT + ["--map-size", "100000"], "--map-size: expected a map size of at most 2048"),
+        (SMOKE_OUT + ["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster answers there"),
+        (SMOKE_OUT + ["--ray", "headnode"], "--ray headnode: expected HOST:PORT"),
+        (["generate", "--split", "smoke"], "the following arguments are required: --out"),
+        (["evaluate", "--split", "smoke", "--k", "0"], "--k: expected a positive integer, got '0'"),
+        (["evaluate", "--split", "smoke", "--seed", "1e3"], "--seed: expected an integer, got '1e3'"),
+        (["evaluate", "--split", "smoke", "--policy-timeout", "-5"], "--policy-timeout: expected a positive number"),
+        (["evaluate", "--split", "smoke", "--policy", "builtins:exit"], "--policy builtins:exit: cannot make the policy (SystemExit"),
+        (["plan", *LAB, "--pair", "0", "1.5"], "--pair: expected an integer, got '1.5'"),
+        (["plan", *LAB, "--table", "x", "--pair", "0", "1"], "--table: expected an integer, got 'x'"),
+        (["show", *LAB, "--yaw-rad", "inf", "--out", "{tmp}/a.png"], "--yaw-rad: expected a finite number, got 'inf'"),
+        (["show", *LAB, "--yaw-rad", "nan", "--out", "{tmp}/a.png"], "--yaw-rad: expected a finite number"),
+        (["demos", "--split", "smoke", "--out", "{tmp}/d", "--obs-mode", "bogus"], "--obs-mode: 'bogus' is not a ManiSkill observation mode"),
+        (["demos", "--split", "smoke", "--out", "{tmp}/d", "--per-scenario", "0"], "--per-scenario: expected a positive integer"),
+        (["replay", "{tmp}/x.h5", "--count", "-2"], "--count: expected a positive integer"),
+        (["train", "--data", "x.h5", "--out", "{tmp}/r", "--epochs", "0"], "--epochs: expected a positive integer"),
+        (["train", "--data", "x.h5", "--out", "{tmp}/r", "--protocol", "leaky"], "--protocol: invalid choice: 'leaky'"),
+        (["train", "--data", "x.h5", "--out", "{tmp}/r", "--threads", "two"], "--threads: expected an integer, got 'two'"),
+        (["pretrain-map", "--data", "x.h5", "--out", "{tmp}/e.pt", "--split-seed", "-3"], "--split-seed: expected a seed"),
+        (["evaluate-model", "--data", "x.h5", "--model", "m.pt", "--split", "validation"], "--split: invalid choice: 'validation'"),
+        (["evaluate-model", "--data", "x.h5", "--model", "m.pt", "--calibrate-by", "table"], "--calibrate-by: invalid choice"),
+        (["dataset-info", "{tmp}"], "a folder, not a dataset file"),
+        (["dataset-info", "{tmp}/missing.h5"], "missing.h5: not a readable CoGrasp-MS dataset (file not found)"),
+        (["train", "--data", "x.h5", "--out", "{tmp}/r", "--lr", "-1"], "cograsp train: error: --lr: expected a positive number"),
+        (["train", "--data", "x.h5", "--out", "{tmp}/r", "--batch-size", "0"], "--batch-size: expected an integer >= 1, got 0"),
+        (["train", "--data", "x.h5", "--out", "{tmp}/r", "--tau", "x"], "--tau: expected a finite number, got 'x'"),
+        (["nonsense"], "cograsp: COMMAND: invalid choice: 'nonsense'"),
+    ],
+)
 def test_every_refusal_is_one_line_naming_the_culprit(bad, tmp_path, argv, culprit):
     line = bad(*[a.replace("{tmp}", str(tmp_path)) for a in argv])
     assert culprit in line and "usage:" not in line
@@ -453,8 +476,11 @@ def test_hostile_foreign_and_mismatched_checkpoints_are_one_line(bad, tmp_path):
     shipped["model"] = dict(list(shipped["model"].items())[:-2])
     torch.save(shipped, tmp_path / "cut.pt")
     (tmp_path / "text.pt").write_text("not a checkpoint")
-    for name, says in (("evil.pt", "pickled Python objects beyond tensors"), ("text.pt", "not a torch file"),
-                       ("cut.pt", "its weights do not fit this code's CE model (Error(s) in loading state_dict for CEModel:")):  # fmt: skip
+    for name, says in (
+        ("evil.pt", "pickled Python objects beyond tensors"),
+        ("text.pt", "not a torch file"),
+        ("cut.pt", "its weights do not fit this code's CE model (Error(s) in loading state_dict for CEModel:"),
+    ):
         line = bad("evaluate-model", "--data", "x.h5", "--model", tmp_path / name, watch=tmp_path)
         assert says in line and line.rstrip().endswith((".", ")")), line
     assert not (tmp_path / "ran").exists()

@@ -14,15 +14,26 @@ import torchvision
 from cograsp_ms.ce.checkpoint import CheckpointError, load_model, read_checkpoint
 from cograsp_ms.ce.config import CEConfig, ConfigError
 from cograsp_ms.ce.data import with_prepared
-from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
 from cograsp_ms.ce.evaluate import evaluate_model
+from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
 from cograsp_ms.ce.metrics import auc_roc, best_f1_threshold, classification, random_topk
 from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.ce.ranking import rank, ranked_pairs
 from cograsp_ms.ce.train import fit, train
 
-TINY = dict(embed_dim=8, element_hidden=8, element_dim=8, set_hidden=8, map_dim=8, candidate_dim=8, context_hidden=8,
-            head_hidden=16, head_layers=1, map_size=32, threads=1)  # fmt: skip
+TINY = dict(
+    embed_dim=8,
+    element_hidden=8,
+    element_dim=8,
+    set_hidden=8,
+    map_dim=8,
+    candidate_dim=8,
+    context_hidden=8,
+    head_hidden=16,
+    head_layers=1,
+    map_size=32,
+    threads=1,
+)
 SHA = "0" * 64
 
 
@@ -36,8 +47,13 @@ def random_scenario(m: int, seed: int, handles: int = 5) -> dict:
     G = np.concatenate([base, grasp, np.cos(angle)[:, None], np.sin(angle)[:, None]], 1)
     S = rng.random((m, m)) < 0.2
     S = (S | S.T) & (handle[:, None] != handle[None, :]).numpy()
-    return {"map": torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed)), "V": torch.tensor([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]),
-            "G": torch.tensor(G, dtype=torch.float32), "handle": handle, "S": torch.from_numpy(S)}  # fmt: skip
+    return {
+        "map": torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed)),
+        "V": torch.tensor([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]),
+        "G": torch.tensor(G, dtype=torch.float32),
+        "handle": handle,
+        "S": torch.from_numpy(S),
+    }
 
 
 def toy_scenario(seed: int, m: int = 12) -> tuple[dict, tuple[int, int]]:
@@ -54,8 +70,13 @@ def toy_scenario(seed: int, m: int = 12) -> tuple[dict, tuple[int, int]]:
     G = np.concatenate([base, corners[handle], np.cos(yaw)[:, None], np.sin(yaw)[:, None]], 1)
     S = np.zeros((m, m), bool)
     S[pair], S[pair[::-1]] = True, True
-    scenario = {"map": torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed)), "V": torch.tensor(corners, dtype=torch.float32),
-                "G": torch.tensor(G, dtype=torch.float32), "handle": torch.from_numpy(handle), "S": torch.from_numpy(S)}  # fmt: skip
+    scenario = {
+        "map": torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed)),
+        "V": torch.tensor(corners, dtype=torch.float32),
+        "G": torch.tensor(G, dtype=torch.float32),
+        "handle": torch.from_numpy(handle),
+        "S": torch.from_numpy(S),
+    }
     return with_prepared(scenario), pair
 
 
@@ -218,8 +239,7 @@ def test_the_recurrence_backward_matches_numerical_gradients():
 
     g = torch.Generator().manual_seed(0)
     D, B, L, H = 3, 2, 5, 4
-    inputs = [torch.randn(*shape, generator=g, dtype=torch.float64, requires_grad=True)
-              for shape in ((D, B, L, 3 * H), (D, H, 3 * H), (D, 1, 3 * H))]  # fmt: skip
+    inputs = [torch.randn(*shape, generator=g, dtype=torch.float64, requires_grad=True) for shape in ((D, B, L, 3 * H), (D, H, 3 * H), (D, 1, 3 * H))]
     assert torch.autograd.gradcheck(_Recurrence.apply, inputs)
 
 
@@ -365,8 +385,11 @@ def test_pretrained_map_encoder_loads_into_torchvision_and_the_ce_model(smoke_fi
     from cograsp_ms.ce.config import PretrainConfig
     from cograsp_ms.ce.pretrain import pretrain
 
-    summary = pretrain(smoke_file, tmp_path / "encoder.pt", PretrainConfig(epochs=1, batch_size=2, map_size=64, raster_size=16, split_seed=3,
-                                                                           protocol="paper", threads=1))  # fmt: skip
+    summary = pretrain(
+        smoke_file,
+        tmp_path / "encoder.pt",
+        PretrainConfig(epochs=1, batch_size=2, map_size=64, raster_size=16, split_seed=3, protocol="paper", threads=1),
+    )
     assert summary["train_scenarios"] == 3 and set(summary["val_iou"]) == {"walls", "tables", "object"}
     assert len(json.loads((tmp_path / "encoder.pt.json").read_text())["trained_on"]) == 3
     state = torch.load(tmp_path / "encoder.pt", weights_only=True)
@@ -395,8 +418,24 @@ def test_an_encoder_that_saw_held_out_maps_is_refused_in_one_line(smoke_file, tm
         train(smoke_file, tmp_path / "run0", CEConfig(**small, split_seed=0))
     assert not (tmp_path / "run0").exists()
     train(smoke_file, tmp_path / "run3", CEConfig(**small, split_seed=3))
-    cli = [sys.executable, "-m", "cograsp_ms.cli", "train", "--data", str(smoke_file), "--out", str(tmp_path / "cli"),
-           "--map-encoder-weights", str(encoder), "--protocol", "paper", "--split-seed", "0", "--epochs", "1"]  # fmt: skip
+    cli = [
+        sys.executable,
+        "-m",
+        "cograsp_ms.cli",
+        "train",
+        "--data",
+        str(smoke_file),
+        "--out",
+        str(tmp_path / "cli"),
+        "--map-encoder-weights",
+        str(encoder),
+        "--protocol",
+        "paper",
+        "--split-seed",
+        "0",
+        "--epochs",
+        "1",
+    ]
     done = subprocess.run(cli, capture_output=True, text=True, timeout=300)
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "encoder.pt" in done.stderr
     (tmp_path / "encoder.pt.json").unlink()
@@ -418,8 +457,9 @@ def test_every_number_and_string_of_the_config_has_a_train_flag():
     from cograsp_ms.ce.cli import _config_overrides
     from cograsp_ms.cli import build_parser
 
-    args = build_parser().parse_args(["train", "--data", "d.h5", "--out", "o", "--batch-size", "8", "--lr", "0.001",
-                                      "--context-set", "sampled", "--protocol", "unseen-table"])  # fmt: skip
+    args = build_parser().parse_args(
+        ["train", "--data", "d.h5", "--out", "o", "--batch-size", "8", "--lr", "0.001", "--context-set", "sampled", "--protocol", "unseen-table"]
+    )
     assert _config_overrides(args) == {"batch_size": 8, "lr": 0.001, "context_set": "sampled", "protocol": "unseen-table"}
     flags = {a.dest for a in build_parser()._subparsers._group_actions[0].choices["train"]._actions}
     assert {f.name for f in fields(CEConfig)} - flags == {"split_fractions"}

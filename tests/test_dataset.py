@@ -14,12 +14,12 @@ import gymnasium as gym
 import h5py
 import numpy as np
 import pytest
+from conftest import closing
 
 from cograsp_ms.dataset.generate import GenerateOptions, generate
 from cograsp_ms.dataset.splits import load_split
 from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.specs import SpecError
-from conftest import closing
 
 
 @pytest.fixture(scope="module")
@@ -85,8 +85,11 @@ def test_one_hash_for_pool_and_ray_with_one_and_two_workers(tmp_path):
     by the interruption tests, against the module's file)."""
     split = load_split("smoke")
     hashes = {}
-    for name, options in {"pool1": GenerateOptions(workers=1, limit=2), "ray1": GenerateOptions(workers=1, use_ray=True, limit=2),
-                          "ray2": GenerateOptions(workers=2, use_ray=True, limit=2)}.items():  # fmt: skip
+    for name, options in {
+        "pool1": GenerateOptions(workers=1, limit=2),
+        "ray1": GenerateOptions(workers=1, use_ray=True, limit=2),
+        "ray2": GenerateOptions(workers=2, use_ray=True, limit=2),
+    }.items():
         hashes[name] = generate(split, tmp_path / f"{name}.h5", options)["content_sha256"]
     assert len(set(hashes.values())) == 1, hashes
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pool1.h5", "ray1.h5", "ray2.h5"]
@@ -114,8 +117,18 @@ def test_stored_map_is_the_tasks_observation(smoke_file):
     entry = load_split("smoke").scenarios[2]
     with h5py.File(path, "r") as f:
         stored = f["scenarios"]["000002"]["map"][()]
-    with closing(gym.make("CoGraspTransport-v1", scene=entry.scene, object=entry.object, table=entry.table, yaw_rad=entry.yaw,
-                          obs_mode="rgb", sim_backend="cpu", render_backend="cpu")) as env:  # fmt: skip
+    with closing(
+        gym.make(
+            "CoGraspTransport-v1",
+            scene=entry.scene,
+            object=entry.object,
+            table=entry.table,
+            yaw_rad=entry.yaw,
+            obs_mode="rgb",
+            sim_backend="cpu",
+            render_backend="cpu",
+        )
+    ) as env:
         obs, _ = env.reset(seed=0)
         seen = obs["sensor_data"]["map_camera"]["rgb"][0].cpu().numpy()
     assert np.array_equal(stored, seen)
@@ -188,8 +201,14 @@ def test_an_interrupted_or_killed_run_leaves_no_process_and_resumes_to_the_same_
     _, reference = smoke_file
     out = tmp_path / "run.h5"
     cmd = [str(Path(sys.executable).parent / "cograsp"), "generate", "--split", "smoke", "--out", str(out), "--workers", "2", "--json"]
-    victim = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, start_new_session=True,
-                              preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))  # fmt: skip
+    victim = subprocess.Popen(
+        cmd,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     journal = tmp_path / "run.h5.partial"
     deadline = time.monotonic() + 300
     while victim.poll() is None and not list(journal.glob("*.npz")) and time.monotonic() < deadline:
@@ -219,8 +238,7 @@ def test_labels_do_not_depend_on_numpys_cpu_dispatch(tmp_path):
     for k, disabled in enumerate(("", "X86_V4", "X86_V3 X86_V4")):
         env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": disabled}
         out = tmp_path / f"dispatch{k}.h5"
-        cmd = [sys.executable, "-m", "cograsp_ms.cli", "generate", "--split", "smoke", "--limit", "1", "--workers", "1",
-               "--out", str(out), "--json"]  # fmt: skip
+        cmd = [sys.executable, "-m", "cograsp_ms.cli", "generate", "--split", "smoke", "--limit", "1", "--workers", "1", "--out", str(out), "--json"]
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
         assert done.returncode == 0, done.stderr[-2000:]
         hashes.add(json.loads(done.stdout.strip().splitlines()[-1])["content_sha256"])
@@ -243,8 +261,11 @@ def _damaged_copies(source, folder):
         fh.write(bytes(b ^ 0xFF for b in fh.read(4)))
     with h5py.File(source, "r") as f, h5py.File(bare, "w") as g:
         g.attrs.update(f.attrs)
-    return {"deleted": (deleted, "scenario group 000002 is missing"), "flipped": (flipped, "000001 does not match its checksum"),
-            "bare": (bare, "no scenarios group")}  # fmt: skip
+    return {
+        "deleted": (deleted, "scenario group 000002 is missing"),
+        "flipped": (flipped, "000001 does not match its checksum"),
+        "bare": (bare, "no scenarios group"),
+    }
 
 
 def test_damaged_datasets_are_refused_in_one_line_by_every_reader(smoke_file, tmp_path, capsys):
@@ -257,9 +278,12 @@ def test_damaged_datasets_are_refused_in_one_line_by_every_reader(smoke_file, tm
     model = str(ASSET_DIR / "models" / "ce_train_quarter.pt")
     for kind, (damaged, says) in _damaged_copies(path, tmp_path).items():
         before = sorted(p.name for p in tmp_path.iterdir())
-        for argv in (["dataset-info", str(damaged), "--verify"], ["train", "--data", str(damaged), "--out", str(tmp_path / "run")],
-                     ["evaluate-model", "--data", str(damaged), "--model", model, "--split", "all"],
-                     ["pretrain-map", "--data", str(damaged), "--out", str(tmp_path / "enc.pt")]):  # fmt: skip
+        for argv in (
+            ["dataset-info", str(damaged), "--verify"],
+            ["train", "--data", str(damaged), "--out", str(tmp_path / "run")],
+            ["evaluate-model", "--data", str(damaged), "--model", model, "--split", "all"],
+            ["pretrain-map", "--data", str(damaged), "--out", str(tmp_path / "enc.pt")],
+        ):
             assert main(argv) == 2, (kind, argv)
             err = capsys.readouterr().err.strip().splitlines()
             assert len(err) == 1 and str(damaged) in err[0] and says in err[0], (kind, argv, err)

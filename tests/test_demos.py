@@ -27,11 +27,14 @@ def run_cli(capsys, *argv) -> tuple[int, str, str]:
     return code, out, err
 
 
-@pytest.mark.parametrize("argv, culprit", [
-    (["demos", "--split", "nosuch", "--out", "{tmp}/d"], "nosuch"),
-    (["demos", "--split", "smoke", "--out", "{tmp}/d", "--policy", "no_such_module:Policy"], "--policy"),
-    (["replay", "{tmp}/missing.h5"], "missing.h5"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "argv, culprit",
+    [
+        (["demos", "--split", "nosuch", "--out", "{tmp}/d"], "nosuch"),
+        (["demos", "--split", "smoke", "--out", "{tmp}/d", "--policy", "no_such_module:Policy"], "--policy"),
+        (["replay", "{tmp}/missing.h5"], "missing.h5"),
+    ],
+)
 def test_bad_input_is_one_line_exit_2_and_leaves_nothing(capsys, tmp_path, argv, culprit):
     code, _, err = run_cli(capsys, *(a.format(tmp=tmp_path) for a in argv))
     assert code == 2 and len(err.strip().splitlines()) == 1 and culprit in err, err
@@ -83,8 +86,9 @@ def test_files_are_assembled_alike_and_failures_kept_only_on_request(monkeypatch
 def _kill_after_first_episode(out):
     """Start the recording in a process and kill it (SIGKILL) once its first episode is in."""
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    child = subprocess.Popen([sys.executable, "-m", "cograsp_ms.cli", *DEMOS, "--out", str(out), "--json"], env=env,
-                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    child = subprocess.Popen(
+        [sys.executable, "-m", "cograsp_ms.cli", *DEMOS, "--out", str(out), "--json"], env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
     first = out / ".journal" / "s000000-000"
     while not first.exists() and child.poll() is None:
         time.sleep(0.1)

@@ -56,9 +56,24 @@ def test_protocol_stops_at_first_physical_success_and_counts_planner_calls():
 
     def execute(i, j, plan):
         ok = next(outcomes)
-        result = SimpleNamespace(success=ok, reason="ok" if ok else "grasp_slip", wall_seconds=1.0,
-                                 to_json=lambda: dict.fromkeys(("task_success", "step_failure", "max_slip_m", "reach_min_m", "reach_max_m",
-                                                                "final_pos_err_m", "final_yaw_err_rad", "object_pos_err_max_m", "sim_seconds")))  # fmt: skip
+        result = SimpleNamespace(
+            success=ok,
+            reason="ok" if ok else "grasp_slip",
+            wall_seconds=1.0,
+            to_json=lambda: dict.fromkeys(
+                (
+                    "task_success",
+                    "step_failure",
+                    "max_slip_m",
+                    "reach_min_m",
+                    "reach_max_m",
+                    "final_pos_err_m",
+                    "final_yaw_err_rad",
+                    "object_pos_err_max_m",
+                    "sim_seconds",
+                )
+            ),
+        )
         return result, None
 
     episode = run_episode(query(), BruteForcePolicy(), attempts=100, execute=execute)
@@ -91,12 +106,23 @@ def _never_executed(i, j, plan):
     raise AssertionError("a policy error must end the episode before any execution")
 
 
-@pytest.mark.parametrize("result, says", [
-    (RuntimeError("boom"), "RuntimeError: boom"), (SystemExit(3), "SystemExit: 3"), (KeyboardInterrupt(), "KeyboardInterrupt"),
-    ([(0, 999)], "not two different candidates of 0..5"), ([(0, 0)], "not two different candidates"),
-    ([("a", "b")], "two integer candidate indices"), ([(0, 1, 2)], "two integer candidate indices"), ([None], "got None"),
-    (None, "TypeError"), (7, "TypeError"), ([(0.5, 1.9)], "two integer candidate indices"), ([(True, 3)], "two integer"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "result, says",
+    [
+        (RuntimeError("boom"), "RuntimeError: boom"),
+        (SystemExit(3), "SystemExit: 3"),
+        (KeyboardInterrupt(), "KeyboardInterrupt"),
+        ([(0, 999)], "not two different candidates of 0..5"),
+        ([(0, 0)], "not two different candidates"),
+        ([("a", "b")], "two integer candidate indices"),
+        ([(0, 1, 2)], "two integer candidate indices"),
+        ([None], "got None"),
+        (None, "TypeError"),
+        (7, "TypeError"),
+        ([(0.5, 1.9)], "two integer candidate indices"),
+        ([(True, 3)], "two integer"),
+    ],
+)
 def test_whatever_a_policy_does_wrong_is_recorded_as_its_policy_error(result, says):
     episode = run_episode(query(), Scripted(result), attempts=3, execute=_never_executed)
     assert episode["success"] is False and episode["attempts"] == [] and says in episode["policy_error"]
@@ -132,8 +158,22 @@ class Misbehaving:
 
 
 def test_policy_errors_are_recorded_and_counted_while_the_other_policies_complete(tmp_path, capsys):
-    args = ["evaluate", "--split", "smoke", "--limit", "2", "--k", "1", "--policy", "test_evaluation:Misbehaving",
-            "--baselines", "random", "--out", str(tmp_path), "--json"]  # fmt: skip
+    args = [
+        "evaluate",
+        "--split",
+        "smoke",
+        "--limit",
+        "2",
+        "--k",
+        "1",
+        "--policy",
+        "test_evaluation:Misbehaving",
+        "--baselines",
+        "random",
+        "--out",
+        str(tmp_path),
+        "--json",
+    ]
     assert main(args) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     errors = result["policy_errors"]["misbehaving"]
@@ -170,8 +210,25 @@ def test_bad_policy_exits_2_before_work(capsys, spec):
 
 
 def test_user_policy_evaluates_a_tiny_split_in_physics_and_resumes(tmp_path, capsys):
-    args = ["evaluate", "--split", "smoke", "--limit", "1", "--k", "1", "--policy", "test_evaluation:FirstFeasible",
-            "--baselines", "--out", str(tmp_path), "--videos", str(tmp_path / "videos"), "--video-size", "320x192", "--json"]  # fmt: skip
+    args = [
+        "evaluate",
+        "--split",
+        "smoke",
+        "--limit",
+        "1",
+        "--k",
+        "1",
+        "--policy",
+        "test_evaluation:FirstFeasible",
+        "--baselines",
+        "--out",
+        str(tmp_path),
+        "--videos",
+        str(tmp_path / "videos"),
+        "--video-size",
+        "320x192",
+        "--json",
+    ]
     assert main(args) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["policy"] == "first_feasible" and result["episodes"] == 1
@@ -193,8 +250,10 @@ def test_policies_and_protocol_import_without_torch_or_the_simulator():
     import subprocess
     import sys
 
-    code = ("import sys, cograsp_ms.policies.pair_policies, cograsp_ms.evaluation.protocol;"
-            "print([m for m in ('torch', 'sapien', 'mani_skill') if m in sys.modules])")  # fmt: skip
+    code = (
+        "import sys, cograsp_ms.policies.pair_policies, cograsp_ms.evaluation.protocol;"
+        "print([m for m in ('torch', 'sapien', 'mani_skill') if m in sys.modules])"
+    )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.stdout.strip() == "[]", out.stderr[-2000:]
 

@@ -5,16 +5,16 @@ import math
 
 import numpy as np
 import pytest
+from conftest import assert_held_only_by_friction, closing
 
 from cograsp_ms.execution import execute_pair, make_env
 from cograsp_ms.oracle import FeasibilityOracle
+from cograsp_ms.planning.formation import relative_pose
 from cograsp_ms.planning.planner import FAST
 from cograsp_ms.planning.trajectory import TimedTrajectory
-from cograsp_ms.planning.formation import relative_pose
 from cograsp_ms.policies.transport_executor import ExecutionResult, ObjectFeedback, Tracking, TransportExecutor
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
-from conftest import assert_held_only_by_friction, closing
 
 
 def first_feasible(oracle, seed=0):

@@ -2,17 +2,17 @@
 
 import hashlib
 import json
+import math
 import subprocess
 from dataclasses import asdict
 from importlib import metadata
 from pathlib import Path
 
-import math
-
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from trajectory_check import check_trajectory_file
 
 from cograsp_ms import cli
 from cograsp_ms.candidates import grasp_candidates
@@ -26,7 +26,6 @@ from cograsp_ms.planning.planner import FAST, PlannerConfig, TransportPlanner
 from cograsp_ms.planning.timing import CarryLimits, FormationGeometricPath
 from cograsp_ms.planning.trajectory import timed
 from cograsp_ms.scenario import Scenario
-from trajectory_check import check_trajectory_file
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -41,12 +40,14 @@ def write_scene(tmp_path, walls, name="scene.json", bounds=((0, 0), (10, 6)), ta
     scene = {
         "bounds": [list(bounds[0]), list(bounds[1])],
         "walls": walls,
-        "rooms": [{"id": "west", "polygon": box(bx0, by0, mid, by1), "centre": [(bx0 + mid) / 2, (by0 + by1) / 2], "side": "a"},
-                  {"id": "east", "polygon": box(mid, by0, bx1, by1), "centre": [(mid + bx1) / 2, (by0 + by1) / 2], "side": "b"}],
+        "rooms": [
+            {"id": "west", "polygon": box(bx0, by0, mid, by1), "centre": [(bx0 + mid) / 2, (by0 + by1) / 2], "side": "a"},
+            {"id": "east", "polygon": box(mid, by0, bx1, by1), "centre": [(mid + bx1) / 2, (by0 + by1) / 2], "side": "b"},
+        ],
         "tables": [{"centre": list(table), "size": list(table_size), "height": 0.28}],
         "parking": [[bx0 + 0.6, by0 + 0.6, 0.0], [bx0 + 0.6, by1 - 0.6, 0.0]],
         "orientations": 8,
-    }  # fmt: skip
+    }
     path = tmp_path / name
     path.write_text(json.dumps(scene))
     return path
@@ -54,8 +55,12 @@ def write_scene(tmp_path, walls, name="scene.json", bounds=((0, 0), (10, 6)), ta
 
 def bar_object(tmp_path, length=1.0, width=0.1, name="bar.json"):
     handles = [[-length / 2, 0], [length / 2, 0], [0, -width / 2], [0, width / 2]]
-    obj = {"polygon": box(-length / 2, -width / 2, length / 2, width / 2), "thickness": 0.02, "mass": 0.6,
-           "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in handles]}  # fmt: skip
+    obj = {
+        "polygon": box(-length / 2, -width / 2, length / 2, width / 2),
+        "thickness": 0.02,
+        "mass": 0.6,
+        "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in handles],
+    }
     path = tmp_path / name
     path.write_text(json.dumps(obj))
     return path
@@ -93,8 +98,13 @@ def test_open_scene_separated_pair_feasible_and_overlapping_pair_not(tmp_path):
     # two candidates of different handles whose footprints overlap
     from cograsp_ms import robot_model
 
-    overlapping = [(i, j) for i in range(len(cands)) for j in range(len(cands)) if cands[i].handle != cands[j].handle
-                   and robot_model.footprint_polygon(cands[i].base_pose).intersects(robot_model.footprint_polygon(cands[j].base_pose))]  # fmt: skip
+    overlapping = [
+        (i, j)
+        for i in range(len(cands))
+        for j in range(len(cands))
+        if cands[i].handle != cands[j].handle
+        and robot_model.footprint_polygon(cands[i].base_pose).intersects(robot_model.footprint_polygon(cands[j].base_pose))
+    ]
     assert overlapping
     assert oracle.plan(*overlapping[0]) == (None, "bases_overlap")
 
@@ -114,8 +124,12 @@ def assert_provenance(path: Path, scene: Path, obj: Path) -> None:
 def test_object_wider_than_the_passage_has_no_feasible_pair(tmp_path, capsys):
     # a wall across the map with a 0.65 m passage; a 0.9 m square never fits through
     walls = [box(4.9, 0, 5.1, 2.675), box(4.9, 3.325, 5.1, 6)]
-    square = {"polygon": box(-0.45, -0.45, 0.45, 0.45), "thickness": 0.02, "mass": 0.8,
-              "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in ([-0.45, 0], [0.45, 0], [0, -0.45], [0, 0.45])]}  # fmt: skip
+    square = {
+        "polygon": box(-0.45, -0.45, 0.45, 0.45),
+        "thickness": 0.02,
+        "mass": 0.8,
+        "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in ([-0.45, 0], [0.45, 0], [0, -0.45], [0, 0.45])],
+    }
     obj_path = tmp_path / "square.json"
     obj_path.write_text(json.dumps(square))
     scene_path = write_scene(tmp_path, walls)

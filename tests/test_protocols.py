@@ -29,8 +29,13 @@ def test_symmetry_group_of_shipped_objects(name, size):
 
 
 def _write_object(tmp_path, polygon, handles, name="custom"):
-    spec = {"name": name, "polygon": polygon, "thickness": 0.02, "mass": 1.0,
-            "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in handles]}  # fmt: skip
+    spec = {
+        "name": name,
+        "polygon": polygon,
+        "thickness": 0.02,
+        "mass": 1.0,
+        "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in handles],
+    }
     path = tmp_path / f"{name}.json"
     path.write_text(json.dumps(spec))
     return load_object(str(path))

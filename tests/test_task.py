@@ -8,10 +8,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from conftest import closing
 
 from cograsp_ms import specs
 from cograsp_ms.scenario import Scenario, yaw_grid
-from conftest import closing
 
 SCENES = ["train_a", "train_b", "eval", "lab"]
 TIGHT_SCENES = ["tight_door", "tight_corner", "l_corridor"]
@@ -109,7 +109,18 @@ def test_record_episode_writes_mp4_offscreen(tmp_path):
 
 
 def test_maniskill_demo_random_action_runs_the_task():
-    cmd = [sys.executable, "-m", "cograsp_ms.launch", "mani_skill.examples.demo_random_action", "-e", "CoGraspTransport-v1", "-b", "cpu", "-rb", "cpu"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "cograsp_ms.launch",
+        "mani_skill.examples.demo_random_action",
+        "-e",
+        "CoGraspTransport-v1",
+        "-b",
+        "cpu",
+        "-rb",
+        "cpu",
+    ]
     run = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     assert run.returncode == 0, run.stderr[-2000:]
     # random actions end the episode: by the time limit, or by driving a base into a wall
@@ -118,18 +129,25 @@ def test_maniskill_demo_random_action_runs_the_task():
 
 def test_user_written_scene_and_object_run_without_code_change(tmp_path):
     hexagon = [[0.4 * np.cos(a), 0.4 * np.sin(a)] for a in np.linspace(0, 2 * np.pi, 7)[:-1]]
-    obj = {"polygon": hexagon, "thickness": 0.02, "mass": 0.7,
-           "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in hexagon]}  # fmt: skip
+    obj = {"polygon": hexagon, "thickness": 0.02, "mass": 0.7, "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in hexagon]}
     box = lambda x0, y0, x1, y1: [[x0, y0], [x1, y0], [x1, y1], [x0, y1]]  # noqa: E731
     scene = {
         "bounds": [[0, 0], [6, 5]],
-        "walls": [box(0, 0, 6, 0.1), box(0, 4.9, 6, 5), box(0, 0.1, 0.1, 4.9), box(5.9, 0.1, 6, 4.9),
-                  box(0.1, 2.45, 2.5, 2.55), box(3.5, 2.45, 5.9, 2.55)],
-        "rooms": [{"id": "west", "polygon": box(0.1, 0.1, 5.9, 2.45), "centre": [3, 1.2], "side": "a"},
-                  {"id": "east", "polygon": box(0.1, 2.55, 5.9, 4.9), "centre": [3, 3.7], "side": "b"}],
+        "walls": [
+            box(0, 0, 6, 0.1),
+            box(0, 4.9, 6, 5),
+            box(0, 0.1, 0.1, 4.9),
+            box(5.9, 0.1, 6, 4.9),
+            box(0.1, 2.45, 2.5, 2.55),
+            box(3.5, 2.45, 5.9, 2.55),
+        ],
+        "rooms": [
+            {"id": "west", "polygon": box(0.1, 0.1, 5.9, 2.45), "centre": [3, 1.2], "side": "a"},
+            {"id": "east", "polygon": box(0.1, 2.55, 5.9, 4.9), "centre": [3, 3.7], "side": "b"},
+        ],
         "tables": [{"centre": [3, 1.0], "size": [0.7, 0.7], "height": 0.25}],
         "parking": [[1.0, 3.5, 0], [5.0, 3.5, 3.14]],
-    }  # fmt: skip
+    }
     (tmp_path / "hexagon.json").write_text(json.dumps(obj))
     (tmp_path / "my_room.json").write_text(json.dumps(scene))
     with make(scene=str(tmp_path / "my_room.json"), object=str(tmp_path / "hexagon.json"), obs_mode="rgb") as env:

@@ -6,10 +6,10 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from conftest import closing
 
 from cograsp_ms import robot_model
 from cograsp_ms.specs import SpecError
-from conftest import closing
 
 
 def make(**kw):
@@ -58,18 +58,21 @@ def test_partial_scenario_reset_keeps_the_other_fields():
             env.reset(seed=0, options=dict(scenario=dict(objet="rect_panel")))
 
 
-@pytest.mark.parametrize("kwargs, says", [
-    (dict(table="0"), "table: expected an integer, got '0'"),
-    (dict(table=1.0), "table: expected an integer, got 1.0"),
-    (dict(table=5), "table: index 5 outside the scene's 1 tables"),
-    (dict(scene=5), "scene: expected a shipped name or a path to a spec file, got 5"),
-    (dict(yaw=2, yaw_rad=0.3), "yaw, yaw_rad: give one of them"),
-    (dict(yaw=1.5), "yaw: expected an integer, got 1.5"),
-    (dict(yaw=99), "yaw: index 99 outside the scene's 24 orientations"),
-    (dict(yaw_rad="x"), "yaw_rad: expected a number of radians, got 'x'"),
-    (dict(yaw_rad=float("inf")), "yaw_rad: expected a finite angle"),
-    (dict(map_size=0), "map_size: expected a positive integer, got 0"),
-])  # fmt: skip
+@pytest.mark.parametrize(
+    "kwargs, says",
+    [
+        (dict(table="0"), "table: expected an integer, got '0'"),
+        (dict(table=1.0), "table: expected an integer, got 1.0"),
+        (dict(table=5), "table: index 5 outside the scene's 1 tables"),
+        (dict(scene=5), "scene: expected a shipped name or a path to a spec file, got 5"),
+        (dict(yaw=2, yaw_rad=0.3), "yaw, yaw_rad: give one of them"),
+        (dict(yaw=1.5), "yaw: expected an integer, got 1.5"),
+        (dict(yaw=99), "yaw: index 99 outside the scene's 24 orientations"),
+        (dict(yaw_rad="x"), "yaw_rad: expected a number of radians, got 'x'"),
+        (dict(yaw_rad=float("inf")), "yaw_rad: expected a finite angle"),
+        (dict(map_size=0), "map_size: expected a positive integer, got 0"),
+    ],
+)
 def test_bad_kwargs_name_the_keyword_not_a_flag(kwargs, says):
     kwargs = {"scene": "lab", "object": "lab_bar", **kwargs}
     with pytest.raises(ValueError) as caught:
@@ -79,10 +82,12 @@ def test_bad_kwargs_name_the_keyword_not_a_flag(kwargs, says):
 
 def test_reset_refuses_unknown_options_and_both_yaws():
     with make() as env:
-        for options, says in ((dict(robot_pose=[[1.0, 1.0, 0.0], [3.0, 1.0, 0.0]]), "unknown option 'robot_pose' (did you mean 'robot_poses'?)"),
-                              (dict(scenario=dict(yaw=1, yaw_rad=0.2)), "yaw, yaw_rad: give one of them"),
-                              (dict(scenario=dict(tabel=0)), "unknown key 'tabel' (did you mean 'table'?)"),
-                              (dict(scenario=dict(table="1")), "table: expected an integer, got '1'")):  # fmt: skip
+        for options, says in (
+            (dict(robot_pose=[[1.0, 1.0, 0.0], [3.0, 1.0, 0.0]]), "unknown option 'robot_pose' (did you mean 'robot_poses'?)"),
+            (dict(scenario=dict(yaw=1, yaw_rad=0.2)), "yaw, yaw_rad: give one of them"),
+            (dict(scenario=dict(tabel=0)), "unknown key 'tabel' (did you mean 'table'?)"),
+            (dict(scenario=dict(table="1")), "table: expected an integer, got '1'"),
+        ):
             with pytest.raises(ValueError, match=re.escape(says)):
                 env.reset(seed=0, options=options)
         env.reset(seed=0, options=dict(scenario=dict(yaw=3)))
@@ -104,8 +109,11 @@ def test_simulated_chassis_is_the_planners_footprint():
     import shapely
 
     pose = (2.0, 1.2, 0.6)
-    with closing(gym.make("CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", obs_mode="rgb+segmentation",
-                          robot_poses=[pose, (6.0, 2.6, 0.0)])) as env:  # fmt: skip
+    with closing(
+        gym.make(
+            "CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", obs_mode="rgb+segmentation", robot_poses=[pose, (6.0, 2.6, 0.0)]
+        )
+    ) as env:
         obs, _ = env.reset(seed=0)
         task = env.unwrapped
         base = task.agent.agents[0].base_link

@@ -34,9 +34,17 @@ class CheckpointError(InputError):
 
 
 def save_checkpoint(path: str | Path, model: CEModel, data_sha256: str, metrics: dict, **extra) -> None:
-    payload = {"format": FORMAT, "version": VERSION, "config": model.config.to_dict(), "model": model.state_dict(),
-               "data_sha256": data_sha256, "split_seed": model.config.split_seed, "metrics": metrics,
-               "provenance": provenance(), **extra}  # fmt: skip
+    payload = {
+        "format": FORMAT,
+        "version": VERSION,
+        "config": model.config.to_dict(),
+        "model": model.state_dict(),
+        "data_sha256": data_sha256,
+        "split_seed": model.config.split_seed,
+        "metrics": metrics,
+        "provenance": provenance(),
+        **extra,
+    }
     with atomic_output(path) as tmp:
         torch.save(payload, tmp)
 
@@ -52,8 +60,10 @@ def read_checkpoint(path: str | Path) -> dict:
         if "GLOBAL" not in message:  # no Python object refused: not a torch file at all (a text file, a truncated download)
             detail = " ".join(message.split("WeightsUnpickler error:", 1)[-1].split("Check the documentation")[0].split())
             raise CheckpointError(f"{path}: not a readable CE checkpoint (not a torch file: {first_sentence(detail)})") from None
-        raise CheckpointError(f"{path}: not a CE checkpoint: it holds pickled Python objects beyond tensors and plain data, "
-                              "which are never loaded (they could run code)") from None  # fmt: skip
+        raise CheckpointError(
+            f"{path}: not a CE checkpoint: it holds pickled Python objects beyond tensors and plain data, "
+            "which are never loaded (they could run code)"
+        ) from None
     except Exception as err:  # torch raises many types for a damaged or foreign file
         raise CheckpointError(f"{path}: not a readable CE checkpoint ({type(err).__name__}: {first_sentence(str(err))})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:

@@ -16,8 +16,9 @@ def add_parsers(sub, add_output) -> None:
     train.add_argument("--epochs", type=positive_int, default=None, help="default: the paper's 83")
     train.add_argument("--seed", type=seed, default=None, help="initialisation and sampling seed (default 0)")
     add_split_arguments(train)
-    train.add_argument("--map-encoder", choices=("frozen", "scratch"), default=None,
-                       help="frozen ResNet18 conv blocks (paper; default) or trained end to end")  # fmt: skip
+    train.add_argument(
+        "--map-encoder", choices=("frozen", "scratch"), default=None, help="frozen ResNet18 conv blocks (paper; default) or trained end to end"
+    )
     train.add_argument("--map-encoder-weights", default=None, help="torchvision ResNet18 state dict for the frozen encoder")
     train.add_argument("--threads", type=positive_int, default=None, help="torch threads (part of what makes a run reproducible; default 1)")
     _add_config_fields(train)
@@ -33,11 +34,19 @@ def add_parsers(sub, add_output) -> None:
     evaluate = sub.add_parser("evaluate-model", help="offline metrics of a CE model on a dataset (paper, Tables II-IV)")
     evaluate.add_argument("--data", required=True, help="dataset .h5")
     evaluate.add_argument("--model", required=True, help="model.pt written by `cograsp train`")
-    evaluate.add_argument("--split", choices=("test", "val", "all"), default="test",
-                          help="scenarios to score: the held-out 10 %% / 20 %% of the training split, or all (another dataset)")  # fmt: skip
+    evaluate.add_argument(
+        "--split",
+        choices=("test", "val", "all"),
+        default="test",
+        help="scenarios to score: the held-out 10 %% / 20 %% of the training split, or all (another dataset)",
+    )
     add_output(evaluate, "--report", folder=True, default=None, help="folder for report.md, roc.png, pr.png and affinity.png")
-    evaluate.add_argument("--calibrate-by", choices=("object",), default=None,
-                          help="also classify with thresholds fitted leave-one-object-out (absolute and per-scenario relative rules)")  # fmt: skip
+    evaluate.add_argument(
+        "--calibrate-by",
+        choices=("object",),
+        default=None,
+        help="also classify with thresholds fitted leave-one-object-out (absolute and per-scenario relative rules)",
+    )
     evaluate.set_defaults(handler=_evaluate)
 
     export = sub.add_parser("export-model", help="a trained model.pt as a small fp16 checkpoint to ship (no training state)")
@@ -60,8 +69,9 @@ def _add_config_fields(parser) -> None:
     types = {"int": integer, "float": finite_float, "str": str}
     for field in fields(CEConfig):
         if field.name not in TRAIN_FLAGS and field.type in types:
-            parser.add_argument(f"--{field.name.replace('_', '-')}", type=types[field.type], default=None,
-                                help=f"CEConfig.{field.name} (default {field.default!r})")  # fmt: skip
+            parser.add_argument(
+                f"--{field.name.replace('_', '-')}", type=types[field.type], default=None, help=f"CEConfig.{field.name} (default {field.default!r})"
+            )
 
 
 def _config_overrides(args) -> dict:
@@ -86,9 +96,13 @@ def _checked_config(base, overrides: dict):
 def add_split_arguments(parser) -> None:
     from cograsp_ms.ce.protocols import PROTOCOLS
 
-    parser.add_argument("--protocol", choices=PROTOCOLS, default=None,
-                        help="how the 70/20/10 split holds scenarios out: twin-free (default: no twin or 15° yaw neighbour of a held-out "
-                             "scenario in training), unseen-table (whole tables held out) or paper (random by scenario, with twins)")  # fmt: skip
+    parser.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default=None,
+        help="how the 70/20/10 split holds scenarios out: twin-free (default: no twin or 15° yaw neighbour of a held-out "
+        "scenario in training), unseen-table (whole tables held out) or paper (random by scenario, with twins)",
+    )
     parser.add_argument("--split-seed", type=seed, default=None, help="seed of the split (default 0)")
 
 
@@ -104,8 +118,10 @@ def _train(args) -> dict:
     with terminal_progress(args.json, lambda: EpochBars(config.epochs)) as bars:
         summary = train(args.data, args.out, config, progress=bars)
     if not args.json:
-        print(f"{summary['epochs']} epochs, best validation loss {summary['best_val_loss']:.4f} (epoch {summary['best_epoch']}), "
-              f"{summary['seconds']:.0f} s; model {summary['out']}/model.pt")  # fmt: skip
+        print(
+            f"{summary['epochs']} epochs, best validation loss {summary['best_val_loss']:.4f} (epoch {summary['best_epoch']}), "
+            f"{summary['seconds']:.0f} s; model {summary['out']}/model.pt"
+        )
     return summary
 
 
@@ -128,15 +144,19 @@ def _evaluate(args) -> dict:
 
         rates = results["intervals"]
         for k in (1, 3, 5):
-            print(f"top-{k} {format_rate(rates[f'top{k}'])}; over all scenarios {format_rate(rates[f'top{k}_all'])}; "
-                  f"random {results[f'random_top{k}']:.1%}")  # fmt: skip
+            print(
+                f"top-{k} {format_rate(rates[f'top{k}'])}; over all scenarios {format_rate(rates[f'top{k}_all'])}; "
+                f"random {results[f'random_top{k}']:.1%}"
+            )
         for name in ("accuracy", "precision", "recall"):
             print(f"{name} {format_rate(rates[name], 2)} at P(D=1) >= {results['threshold']:.3f}")
         print(f"F1 {results['f1']:.3f}, AUC {results['auc']:.4f}, average precision {results['average_precision']:.4f}")
         for rule in ("absolute", "relative") if "calibration" in results else ():
             c = results["calibration"][rule]
-            print(f"{rule} threshold, leave-one-{args.calibrate_by}-out: precision {format_rate(c['precision'], 2)}, "
-                  f"recall {format_rate(c['recall'], 2)}, F1 {c['f1']['rate']:.3f}")  # fmt: skip
+            print(
+                f"{rule} threshold, leave-one-{args.calibrate_by}-out: precision {format_rate(c['precision'], 2)}, "
+                f"recall {format_rate(c['recall'], 2)}, F1 {c['f1']['rate']:.3f}"
+            )
     return results
 
 

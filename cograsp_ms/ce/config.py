@@ -84,8 +84,20 @@ class CEConfig(_Strict):
     does) and scores the sampled DC and N rows; "sampled" runs it over each centre's DC and N."""
 
     def __post_init__(self):
-        for name in ("embed_dim", "batch_size", "epochs", "threads", "element_hidden", "element_dim", "set_hidden",
-                     "map_dim", "candidate_dim", "context_hidden", "head_hidden", "map_size"):  # fmt: skip
+        for name in (
+            "embed_dim",
+            "batch_size",
+            "epochs",
+            "threads",
+            "element_hidden",
+            "element_dim",
+            "set_hidden",
+            "map_dim",
+            "candidate_dim",
+            "context_hidden",
+            "head_hidden",
+            "map_size",
+        ):
             _positive_int(self, name)
         _positive_int(self, "lr_patience", minimum=0)
         _positive_int(self, "head_layers", minimum=0)

@@ -16,8 +16,9 @@ from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.errors import InputError
 
 
-def evaluate_model(data_path: str | Path, model_path: str | Path, split: str = "test", out_dir: str | Path | None = None,
-                   calibrate_by: str | None = None) -> dict:  # fmt: skip
+def evaluate_model(
+    data_path: str | Path, model_path: str | Path, split: str = "test", out_dir: str | Path | None = None, calibrate_by: str | None = None
+) -> dict:
     """Offline metrics of a checkpoint on a split of a dataset file; with `out_dir`, also the
     markdown report, the ROC plot and an affinity heat-map there. "train", "val" and "test"
     are the checkpoint's own split of its training dataset; any other dataset (e.g. the
@@ -29,8 +30,10 @@ def evaluate_model(data_path: str | Path, model_path: str | Path, split: str = "
     model, checkpoint = load_model(model_path)
     sha = dataset_sha256(data_path)
     if split != "all" and sha != checkpoint["data_sha256"]:
-        raise InputError(f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {split} split "
-                         "of that training; evaluate it whole with --split all")  # fmt: skip
+        raise InputError(
+            f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {split} split "
+            "of that training; evaluate it whole with --split all"
+        )
     if checkpoint.get("threshold") is None:
         raise CheckpointError(f"{model_path}: a checkpoint of an unfinished run (no validation threshold); rerun its training command to finish it")
     stored = checkpoint.get("info", {}).get("split")
@@ -62,7 +65,12 @@ def _calibrations(data_path, indices, scored, tau: float, by: str) -> dict:
         names = sorted(f["scenarios"])
         groups = [str(f["scenarios"][names[k]].attrs["object"]) for k in indices]
     if len(set(groups)) < 2:
-        raise InputError(f"--calibrate-by {by}: {data_path} has one {by} only ({groups[0] if groups else 'none'}); "
-                         "calibrating on held-out objects needs at least two")  # fmt: skip
-    return {"by": by, "groups": sorted(set(groups)),
-            **{rule: leave_one_group_out([rule_scores(A, S, tau, rule) for A, S in scored], groups) for rule in RULES}}  # fmt: skip
+        raise InputError(
+            f"--calibrate-by {by}: {data_path} has one {by} only ({groups[0] if groups else 'none'}); "
+            "calibrating on held-out objects needs at least two"
+        )
+    return {
+        "by": by,
+        "groups": sorted(set(groups)),
+        **{rule: leave_one_group_out([rule_scores(A, S, tau, rule) for A, S in scored], groups) for rule in RULES},
+    }

@@ -92,9 +92,12 @@ def classification_rates(per_scenario: np.ndarray) -> dict:
     over pairs, which a scenario's clustering makes optimistic), and F1 with a bootstrap
     interval over scenarios, from per-scenario (tp, fp, fn, tn)."""
     tp, fp, fn, tn = (int(v) for v in per_scenario.sum(0)) if len(per_scenario) else (0, 0, 0, 0)
-    return {"accuracy": rate(tp + tn, tp + fp + fn + tn), "precision": rate(tp, tp + fp), "recall": rate(tp, tp + fn),
-            "f1": {"rate": f1_of(np.array([tp, fp, fn, tn])), "ci95": bootstrap_interval(per_scenario, f1_of),
-                   "interval": "bootstrap over scenarios"}}  # fmt: skip
+    return {
+        "accuracy": rate(tp + tn, tp + fp + fn + tn),
+        "precision": rate(tp, tp + fp),
+        "recall": rate(tp, tp + fn),
+        "f1": {"rate": f1_of(np.array([tp, fp, fn, tn])), "ci95": bootstrap_interval(per_scenario, f1_of), "interval": "bootstrap over scenarios"},
+    }
 
 
 def average_precision(p: np.ndarray, y: np.ndarray) -> float:
@@ -160,8 +163,13 @@ def scenario_metrics(model, scenarios, threshold: float | None = None) -> tuple[
     out = {f"top{k}": float(np.mean(hits[k])) if with_feasible else float("nan") for k in KS}
     out |= {f"random_top{k}": float(np.mean(chance[k])) if with_feasible else float("nan") for k in KS}
     out |= classification(p, y, threshold) | {"auc": auc_roc(p, y), "average_precision": average_precision(p, y), "threshold": float(threshold)}
-    out |= {"scenarios": len(scenarios), "topk_scenarios": with_feasible, "scenarios_without_feasible": len(scenarios) - with_feasible,
-            "pairs": int(len(y)), "feasible_pairs": int(y.sum())}  # fmt: skip
+    out |= {
+        "scenarios": len(scenarios),
+        "topk_scenarios": with_feasible,
+        "scenarios_without_feasible": len(scenarios) - with_feasible,
+        "pairs": int(len(y)),
+        "feasible_pairs": int(y.sum()),
+    }
     per_scenario = np.array([confusion(ps, ys, threshold) for ps, ys in zip(probabilities, labels)]).reshape(-1, 4)
     intervals = {f"top{k}": rate(sum(hits[k]), with_feasible) for k in KS}
     intervals |= {f"top{k}_all": rate(sum(hits[k]), len(scenarios)) for k in KS}

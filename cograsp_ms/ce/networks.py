@@ -124,7 +124,9 @@ def resnet18_backbone(c: CEConfig, load_weights: bool = True) -> nn.Module:
         try:
             net.load_state_dict(torch.load(path, map_location="cpu", weights_only=True))
         except Exception as err:  # torch raises many types for a damaged or foreign file
-            raise InputError(f"--map-encoder-weights {path}: not a torchvision ResNet18 state dict ({type(err).__name__}: {str(err)[:200]})") from None
+            raise InputError(
+                f"--map-encoder-weights {path}: not a torchvision ResNet18 state dict ({type(err).__name__}: {str(err)[:200]})"
+            ) from None
     net.fc = nn.Identity()
     if frozen:
         net.requires_grad_(False)

@@ -108,11 +108,25 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
     out_path = Path(out_path)
     with atomic_output(out_path) as tmp:
         torch.save(net.state_dict(), tmp)
-    summary = {"out": str(out_path), "epochs": config.epochs, "train_loss": losses, "val_iou": iou,
-               "train_scenarios": len(train_idx), "seconds": time.perf_counter() - start}  # fmt: skip
-    write_json_atomic(sidecar(out_path), {**summary, "config": config.to_dict(), "data": str(data_path),
-                      "data_sha256": sha, "trained_on": [identities[k].to_list() for k in train_idx],
-                      "provenance": provenance()})  # fmt: skip
+    summary = {
+        "out": str(out_path),
+        "epochs": config.epochs,
+        "train_loss": losses,
+        "val_iou": iou,
+        "train_scenarios": len(train_idx),
+        "seconds": time.perf_counter() - start,
+    }
+    write_json_atomic(
+        sidecar(out_path),
+        {
+            **summary,
+            "config": config.to_dict(),
+            "data": str(data_path),
+            "data_sha256": sha,
+            "trained_on": [identities[k].to_list() for k in train_idx],
+            "provenance": provenance(),
+        },
+    )
     return summary
 
 
@@ -131,24 +145,29 @@ def check_encoder(weights: str | Path, held_out: list[Identity], protocol: str) 
     try:
         seen = [Identity.from_list(v) for v in json.loads(record.read_text())["trained_on"]]
     except FileNotFoundError:
-        raise InputError(f"--map-encoder-weights {weights}: no {record.name} beside it recording the maps it was trained on, so it may have "
-                         'seen this run\'s held-out scenarios; pretrain it with `cograsp pretrain-map`, or write {"trained_on": []} there '
-                         "for weights that never saw these scenes") from None  # fmt: skip
+        raise InputError(
+            f"--map-encoder-weights {weights}: no {record.name} beside it recording the maps it was trained on, so it may have "
+            'seen this run\'s held-out scenarios; pretrain it with `cograsp pretrain-map`, or write {"trained_on": []} there '
+            "for weights that never saw these scenes"
+        ) from None
     except (OSError, ValueError, KeyError, TypeError) as err:
         raise InputError(f"--map-encoder-weights {weights}: {record.name} is not a readable encoder record ({type(err).__name__}: {err})") from None
     leaked = next((s for s in seen if forbidden_in_training(s, held_out, protocol)), None)
     if leaked is not None:
-        raise InputError(f"--map-encoder-weights {weights}: pretrained on maps this run holds out under --protocol {protocol} "
-                         f"(e.g. table {leaked.table} at yaw {leaked.yaw:.4f} rad of scene {leaked.scene[:12]}…); "
-                         "pretrain it on this run's split (same --protocol and --split-seed)")  # fmt: skip
+        raise InputError(
+            f"--map-encoder-weights {weights}: pretrained on maps this run holds out under --protocol {protocol} "
+            f"(e.g. table {leaked.table} at yaw {leaked.yaw:.4f} rad of scene {leaked.scene[:12]}…); "
+            "pretrain it on this run's split (same --protocol and --split-seed)"
+        )
 
 
 @torch.no_grad()
 def _iou(net, head, maps, targets, config: PretrainConfig) -> dict[str, float]:
     """Intersection over union per channel of the thresholded prediction, over all pixels."""
     net.eval(), head.eval()
-    predicted = torch.cat([head(trunk(net, normalised_map(maps[b : b + config.batch_size], config.map_size))) > 0
-                           for b in range(0, len(maps), config.batch_size)])  # fmt: skip
+    predicted = torch.cat(
+        [head(trunk(net, normalised_map(maps[b : b + config.batch_size], config.map_size))) > 0 for b in range(0, len(maps), config.batch_size)]
+    )
     truth = targets > 0.5
     inter, union = (predicted & truth).sum((0, 2, 3)), (predicted | truth).sum((0, 2, 3))
     return {c: float(inter[k] / union[k]) if union[k] else float("nan") for k, c in enumerate(CHANNELS)}

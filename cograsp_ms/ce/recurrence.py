@@ -45,7 +45,7 @@ def _reversed_index(lengths: torch.Tensor, L: int) -> torch.Tensor:
 
 
 def _stepped(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch.Tensor | None]) -> list[torch.Tensor]:
-    B, H = inputs[0].shape[0], grus[0].hidden_size
+    B = inputs[0].shape[0]
     L = max(x.shape[1] for x in inputs)
     projected, w_hh, b_hh, reverse = [], [], [], []
     for gru, x, n in zip(grus, inputs, lengths):

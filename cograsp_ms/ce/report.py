@@ -11,8 +11,19 @@ import numpy as np
 from cograsp_ms.stats import format_rate
 from cograsp_ms.writing import atomic_output, write_text_atomic
 
-PAPER = {"top1": 0.8305, "top3": 0.9639, "top5": 0.9922, "random_top1": 0.2000, "random_top3": 0.3002, "random_top5": 0.4111,
-         "accuracy": 0.9056, "precision": 0.9202, "recall": 0.9056, "f1": 0.9091, "auc": 0.9602}  # fmt: skip
+PAPER = {
+    "top1": 0.8305,
+    "top3": 0.9639,
+    "top5": 0.9922,
+    "random_top1": 0.2000,
+    "random_top3": 0.3002,
+    "random_top5": 0.4111,
+    "accuracy": 0.9056,
+    "precision": 0.9202,
+    "recall": 0.9056,
+    "f1": 0.9091,
+    "auc": 0.9602,
+}
 """The paper's Tables II and III (held-out 10 % of its training data)."""
 
 
@@ -28,10 +39,12 @@ def _ks(results: dict) -> list[int]:
 def report_markdown(results: dict) -> str:
     ks = _ks(results)
     top = " | ".join(f"Top-{k} %" for k in ks)
-    rows = [f"| CE model (ours) | {' | '.join(_pct(results[f'top{k}']) for k in ks)} |",
-            f"| Random, exact expectation (ours) | {' | '.join(_pct(results[f'random_top{k}']) for k in ks)} |",
-            f"| CE model (paper) | {' | '.join(_pct(PAPER[f'top{k}']) for k in ks)} |",
-            f"| Random (paper) | {' | '.join(_pct(PAPER[f'random_top{k}']) for k in ks)} |"]  # fmt: skip
+    rows = [
+        f"| CE model (ours) | {' | '.join(_pct(results[f'top{k}']) for k in ks)} |",
+        f"| Random, exact expectation (ours) | {' | '.join(_pct(results[f'random_top{k}']) for k in ks)} |",
+        f"| CE model (paper) | {' | '.join(_pct(PAPER[f'top{k}']) for k in ks)} |",
+        f"| Random (paper) | {' | '.join(_pct(PAPER[f'random_top{k}']) for k in ks)} |",
+    ]
     names = ("accuracy", "precision", "recall", "f1", "auc")
     intervals = results["intervals"]
     rates = [f"| top-{k}, scenarios with a feasible pair | {format_rate(intervals[f'top{k}'])} |" for k in ks]
@@ -40,22 +53,42 @@ def report_markdown(results: dict) -> str:
     f1 = intervals["f1"]
     rates.append(f"| F1 | {100 * f1['rate']:.2f} % (95 % CI {_interval(f1['ci95'])}, {f1['interval']}) |")
     protocol = f" under protocol `{results['protocol']}`" if results.get("protocol") else ""
-    return "\n".join([
-        f"# CE model evaluation: split `{results['split']}` of `{results['data']}`{protocol}", "",
-        f"Model `{results['model']}`; dataset content_sha256 `{results['data_sha256']}`.", "",
-        "## Top-k success (paper Table II)", "", f"| Method | {top} |", "|---|" + "---|" * len(ks), *rows, "",
-        f"{results['topk_scenarios']} of {results['scenarios']} scenarios have a feasible pair and count; "
-        f"{results['scenarios_without_feasible']} without one are left out (the paper's physical tables count them as misses: below).", "",
-        "## Discriminative performance (paper Table III)", "",
-        "| | Accuracy % | Precision % | Recall % | F1 % | AUC-ROC % |", "|---|---|---|---|---|---|",
-        f"| ours | {' | '.join(_pct(results[n]) for n in names)} |",
-        f"| paper | {' | '.join(_pct(PAPER[n]) for n in names)} |", "",
-        f"Over {results['pairs']} eligible unordered pairs ({results['feasible_pairs']} feasible), P(D=1) >= "
-        f"{results['threshold']:.4f} (the threshold maximising F1 on validation); average precision "
-        f"{_pct(results['average_precision'])} %.", "",
-        "## Every rate with its denominator and 95 % interval", "", "| | value |", "|---|---|", *rates, "",
-        "Wilson score intervals; the pair-level ones treat pairs as independent, which pairs of one scenario are not.", "",
-    ])  # fmt: skip
+    return "\n".join(
+        [
+            f"# CE model evaluation: split `{results['split']}` of `{results['data']}`{protocol}",
+            "",
+            f"Model `{results['model']}`; dataset content_sha256 `{results['data_sha256']}`.",
+            "",
+            "## Top-k success (paper Table II)",
+            "",
+            f"| Method | {top} |",
+            "|---|" + "---|" * len(ks),
+            *rows,
+            "",
+            f"{results['topk_scenarios']} of {results['scenarios']} scenarios have a feasible pair and count; "
+            f"{results['scenarios_without_feasible']} without one are left out (the paper's physical tables count them as misses: below).",
+            "",
+            "## Discriminative performance (paper Table III)",
+            "",
+            "| | Accuracy % | Precision % | Recall % | F1 % | AUC-ROC % |",
+            "|---|---|---|---|---|---|",
+            f"| ours | {' | '.join(_pct(results[n]) for n in names)} |",
+            f"| paper | {' | '.join(_pct(PAPER[n]) for n in names)} |",
+            "",
+            f"Over {results['pairs']} eligible unordered pairs ({results['feasible_pairs']} feasible), P(D=1) >= "
+            f"{results['threshold']:.4f} (the threshold maximising F1 on validation); average precision "
+            f"{_pct(results['average_precision'])} %.",
+            "",
+            "## Every rate with its denominator and 95 % interval",
+            "",
+            "| | value |",
+            "|---|---|",
+            *rates,
+            "",
+            "Wilson score intervals; the pair-level ones treat pairs as independent, which pairs of one scenario are not.",
+            "",
+        ]
+    )
 
 
 def _interval(ci) -> str:

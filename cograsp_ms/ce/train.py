@@ -56,13 +56,23 @@ def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfi
     identities, parts = split_indices(data_path, config)
     if config.map_encoder_weights is not None:
         check_encoder(config.map_encoder_weights, [identities[k] for k in parts["val"] + parts["test"]], config.protocol)
-    info = {"data": str(data_path), "split_sizes": {k: len(parts[k]) for k in ("train", "val", "test", "buffer")},
-            "split": {k: parts[k] for k in ("protocol", "train", "val", "test", "buffer")}}  # fmt: skip
+    info = {
+        "data": str(data_path),
+        "split_sizes": {k: len(parts[k]) for k in ("train", "val", "test", "buffer")},
+        "split": {k: parts[k] for k in ("protocol", "train", "val", "test", "buffer")},
+    }
     return fit(load_scenarios(data_path, parts["train"]), load_scenarios(data_path, parts["val"]), out_dir, config, sha, progress, info)
 
 
-def fit(train_scenarios: list[dict], val_scenarios: list[dict], out_dir: str | Path, config: CEConfig, data_sha256: str,
-        progress=None, info: dict | None = None) -> dict:  # fmt: skip
+def fit(
+    train_scenarios: list[dict],
+    val_scenarios: list[dict],
+    out_dir: str | Path,
+    config: CEConfig,
+    data_sha256: str,
+    progress=None,
+    info: dict | None = None,
+) -> dict:
     """Train on prepared scenarios (data.with_prepared); `progress(epoch, done, total)` is
     called after every batch. Resumes from out_dir/last.pt when it holds this run."""
     threads = torch.get_num_threads()
@@ -82,7 +92,9 @@ class _Run:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(config.seed)
             self.model = CEModel(config, load_weights=resume is None)
-        self.optimizer = torch.optim.AdamW([p for p in self.model.parameters() if p.requires_grad], lr=config.lr, weight_decay=config.weight_decay, fused=True)
+        self.optimizer = torch.optim.AdamW(
+            [p for p in self.model.parameters() if p.requires_grad], lr=config.lr, weight_decay=config.weight_decay, fused=True
+        )
         self.scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(self.optimizer, mode="min", factor=config.lr_factor, patience=config.lr_patience)
         self.history: list[dict] = []
         self.best = {"val_loss": float("inf"), "epoch": None}
@@ -169,20 +181,38 @@ class _Run:
         start = time.perf_counter()
         for name, scenarios in (("training", self.train_set), ("validation", self.val_set)):
             if not any(s["prepared"]["S"].any() for s in scenarios):
-                raise InputError(f"{self.info.get('data', 'the data')}: the {name} split has no scenario with a feasible pair: nothing to {'learn' if name == 'training' else 'select the checkpoint'} from")
+                purpose = "learn" if name == "training" else "select the checkpoint"
+                data = self.info.get("data", "the data")
+                raise InputError(f"{data}: the {name} split has no scenario with a feasible pair: nothing to {purpose} from")
         self.out.mkdir(parents=True, exist_ok=True)
         for epoch in range(len(self.history), self.config.epochs):
             began = time.perf_counter()
             train_loss = self._epoch(epoch, progress)
             val_loss = self._validate()
             self.scheduler.step(val_loss)
-            self.history.append({"epoch": epoch + 1, "train_loss": train_loss, "val_loss": val_loss,
-                                 "lr": self.optimizer.param_groups[0]["lr"], "seconds": time.perf_counter() - began})  # fmt: skip
+            self.history.append(
+                {
+                    "epoch": epoch + 1,
+                    "train_loss": train_loss,
+                    "val_loss": val_loss,
+                    "lr": self.optimizer.param_groups[0]["lr"],
+                    "seconds": time.perf_counter() - began,
+                }
+            )
             if val_loss < self.best["val_loss"]:
                 self.best = {"val_loss": val_loss, "epoch": epoch + 1}
                 self._save_model()
-            save_checkpoint(self.last, self.model, self.data_sha256, self._metrics(), optimizer=self.optimizer.state_dict(),
-                            scheduler=self.scheduler.state_dict(), history=self.history, best=self.best, info=self.info)  # fmt: skip
+            save_checkpoint(
+                self.last,
+                self.model,
+                self.data_sha256,
+                self._metrics(),
+                optimizer=self.optimizer.state_dict(),
+                scheduler=self.scheduler.state_dict(),
+                history=self.history,
+                best=self.best,
+                info=self.info,
+            )
             self._write_logs()
         summary = self._finish()
         return {**summary, "seconds": time.perf_counter() - start}
@@ -205,9 +235,19 @@ class _Run:
             from cograsp_ms.ce.report import plot_curves
 
             plot_curves(self.history, self.out / "curves.png")
-        write_json_atomic(self.out / "run.json", {"config": self.config.to_dict(), "data_sha256": self.data_sha256,
-                                                  "split_seed": self.config.split_seed, **self.info, "metrics": self._metrics(),
-                                                  "final": final, "history": self.history, "provenance": provenance()})  # fmt: skip
+        write_json_atomic(
+            self.out / "run.json",
+            {
+                "config": self.config.to_dict(),
+                "data_sha256": self.data_sha256,
+                "split_seed": self.config.split_seed,
+                **self.info,
+                "metrics": self._metrics(),
+                "final": final,
+                "history": self.history,
+                "provenance": provenance(),
+            },
+        )
 
     def _finish(self) -> dict:
         """Best weights back in, the F1 threshold and metrics on validation into model.pt."""
@@ -218,8 +258,14 @@ class _Run:
         validation, _ = scenario_metrics(self.model.eval(), self.val_set)
         self._save_model(threshold=validation["threshold"], metrics={"validation": validation})
         self._write_logs(final={"validation": validation})
-        return {"epochs": len(self.history), "best_val_loss": self.best["val_loss"], "best_epoch": self.best["epoch"],
-                "threshold": validation["threshold"], "validation": validation, "out": str(self.out)}  # fmt: skip
+        return {
+            "epochs": len(self.history),
+            "best_val_loss": self.best["val_loss"],
+            "best_epoch": self.best["epoch"],
+            "threshold": validation["threshold"],
+            "validation": validation,
+            "out": str(self.out),
+        }
 
 
 class EpochBars:

@@ -17,11 +17,14 @@ def add_parsers(sub, add_output) -> None:
     generate.add_argument("--split", required=True, help="shipped split name (train, generalization, lab, smoke) or a split .json")
     add_output(generate, "--out", required=True, help="HDF5 file to write; a run killed before the end resumes with the same command")
     generate.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="labelling processes (default: the core count)")
-    generate.add_argument("--ray", nargs="?", const="local", default=None, metavar="ADDRESS",
-                          help="run on Ray: a local instance, or join the cluster at ADDRESS")  # fmt: skip
+    generate.add_argument(
+        "--ray", nargs="?", const="local", default=None, metavar="ADDRESS", help="run on Ray: a local instance, or join the cluster at ADDRESS"
+    )
     generate.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
     generate.add_argument("--seed", type=seed, default=0, help="seed of the map renders (default 0)")
-    generate.add_argument("--map-size", type=bounded_int(MAP_SIZE_MAX, "a map size"), default=224, help="side of the map image in pixels (default 224)")
+    generate.add_argument(
+        "--map-size", type=bounded_int(MAP_SIZE_MAX, "a map size"), default=224, help="side of the map image in pixels (default 224)"
+    )
     generate.add_argument("--overwrite", action="store_true", help="replace a file or unfinished run of other settings at --out")
     generate.set_defaults(handler=_generate)
 
@@ -41,13 +44,22 @@ def _generate(args) -> dict:
         from cograsp_ms.dataset.runners import check_ray_address
 
         check_ray_address(args.ray)
-    options = GenerateOptions(workers=args.workers, use_ray=args.ray is not None, ray_address=None if args.ray in (None, "local") else args.ray,
-                              limit=args.limit, seed=args.seed, map_size=args.map_size, overwrite=args.overwrite)  # fmt: skip
+    options = GenerateOptions(
+        workers=args.workers,
+        use_ray=args.ray is not None,
+        ray_address=None if args.ray in (None, "local") else args.ray,
+        limit=args.limit,
+        seed=args.seed,
+        map_size=args.map_size,
+        overwrite=args.overwrite,
+    )
     with terminal_progress(args.json, lambda: _bar(f"generate {split.name}", "scenario")) as bar:
         summary = generate(split, args.out, options, progress=bar)
     if not args.json:
-        print(f"{args.out}: {summary['scenarios']} scenarios, {summary['feasible']} of {summary['pairs']} ordered pairs feasible, "
-              f"{summary['seconds']:.0f} s; content_sha256 {summary['content_sha256'][:16]}")  # fmt: skip
+        print(
+            f"{args.out}: {summary['scenarios']} scenarios, {summary['feasible']} of {summary['pairs']} ordered pairs feasible, "
+            f"{summary['seconds']:.0f} s; content_sha256 {summary['content_sha256'][:16]}"
+        )
     return summary
 
 
@@ -64,11 +76,14 @@ def _dataset_info(args) -> dict:
     if args.plot:
         contact_sheet(args.file, args.plot)
     if not args.json:
-        print(f"{args.file}: split {summary['split']}, {summary['scenarios']} scenarios "
-              f"({summary['physical_scenarios'] if summary['physical_scenarios'] is not None else 'unknown'} physically distinct), m {summary['m_min']}-{summary['m_max']} "
-              f"(median {summary['m_median']:g}), {summary['feasible_fraction']:.1%} of pairs feasible, "
-              f"{summary['scenarios_without_feasible_pair']} scenarios without a feasible pair"
-              f"{'; every record matches its content_sha256' if summary['verified'] else ''}")  # fmt: skip
+        print(
+            f"{args.file}: split {summary['split']}, {summary['scenarios']} scenarios "
+            f"({'unknown' if summary['physical_scenarios'] is None else summary['physical_scenarios']} physically distinct), "
+            f"m {summary['m_min']}-{summary['m_max']} "
+            f"(median {summary['m_median']:g}), {summary['feasible_fraction']:.1%} of pairs feasible, "
+            f"{summary['scenarios_without_feasible_pair']} scenarios without a feasible pair"
+            f"{'; every record matches its content_sha256' if summary['verified'] else ''}"
+        )
         for reason, count in sorted(summary["reasons"].items(), key=lambda kv: -kv[1]):
             print(f"  {reason:24s} {count}")
     return summary

@@ -41,9 +41,17 @@ class GenerateOptions:
 
 def identity(split: Split, options: GenerateOptions, count: int) -> dict:
     """What makes two runs the same run (a journal or file with other values is not resumed)."""
-    ident = {"format": "cograsp-ms-dataset", "schema_version": store.SCHEMA_VERSION, "split_name": split.name,
-             "split_sha256": split.sha256, "scenarios": count, "seed": options.seed, "map_size": options.map_size,
-             "planner_config": asdict(options.config), "package_version": __version__}  # fmt: skip
+    ident = {
+        "format": "cograsp-ms-dataset",
+        "schema_version": store.SCHEMA_VERSION,
+        "split_name": split.name,
+        "split_sha256": split.sha256,
+        "scenarios": count,
+        "seed": options.seed,
+        "map_size": options.map_size,
+        "planner_config": asdict(options.config),
+        "package_version": __version__,
+    }
     return json.loads(json.dumps(ident))  # as it reads back from run.json and the file (tuples become lists)
 
 
@@ -63,9 +71,16 @@ def generate(split: Split, out: str | Path, options: GenerateOptions, progress=N
     jobs = {i: e for i, e in enumerate(entries) if i not in done}
     if jobs:
         _run(jobs, journal, options, progress)
-    attrs = {**ident, **{k: v for k, v in code_info().items() if k != "version"}, "dependencies": dependency_versions(),
-             "split_source": split.source, "reason_names": store.reason_names(), "V_fields": list(V_FIELDS),
-             "G_fields": list(G_FIELDS), "model_frame": MODEL_FRAME}  # fmt: skip
+    attrs = {
+        **ident,
+        **{k: v for k, v in code_info().items() if k != "version"},
+        "dependencies": dependency_versions(),
+        "split_source": split.source,
+        "reason_names": store.reason_names(),
+        "V_fields": list(V_FIELDS),
+        "G_fields": list(G_FIELDS),
+        "model_frame": MODEL_FRAME,
+    }
     digest = store.assemble(journal, len(entries), attrs)
     journal.remove()
     return {**summarize(out), "content_sha256": digest, "seconds": time.perf_counter() - start, "out": str(out)}
@@ -102,11 +117,23 @@ def _run(jobs: dict, journal: store.Journal, options: GenerateOptions, progress)
 def _record(entry, labels: dict, image: np.ndarray, render_seconds: float) -> tuple[dict, dict]:
     scenario = entry.load()
     record = {**{k: labels[k] for k in store.ARRAYS if k != "map"}, "map": image}
-    attrs = {"key": entry.key(), "scene": scenario.scene.name, "object": scenario.obj.name, "scene_file": entry.scene,
-             "object_file": entry.object, "scene_sha256": file_sha256(entry.scene), "object_sha256": file_sha256(entry.object),
-             "table": entry.table, "yaw_index": entry.yaw_index, "yaw_count": entry.yaw_count, "yaw_rad": entry.yaw,
-             "map_extent": list(scenario.map_extent), "candidate_seconds": labels["candidate_seconds"],
-             "label_seconds": labels["label_seconds"], "render_seconds": render_seconds}  # fmt: skip
+    attrs = {
+        "key": entry.key(),
+        "scene": scenario.scene.name,
+        "object": scenario.obj.name,
+        "scene_file": entry.scene,
+        "object_file": entry.object,
+        "scene_sha256": file_sha256(entry.scene),
+        "object_sha256": file_sha256(entry.object),
+        "table": entry.table,
+        "yaw_index": entry.yaw_index,
+        "yaw_count": entry.yaw_count,
+        "yaw_rad": entry.yaw,
+        "map_extent": list(scenario.map_extent),
+        "candidate_seconds": labels["candidate_seconds"],
+        "label_seconds": labels["label_seconds"],
+        "render_seconds": render_seconds,
+    }
     return record, attrs
 
 

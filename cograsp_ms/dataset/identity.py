@@ -70,8 +70,10 @@ def _object_spec(path, attrs, sha: str):
             continue
         if file_sha256(spec.source) == sha:
             return spec
-    raise InputError(f"{path}: the object spec of scenario {attrs['key']} ({attrs['object_file']}, sha256 {sha[:12]}…) is not on this "
-                     "machine, so its symmetry, and the twins of its scenarios, cannot be known")  # fmt: skip
+    raise InputError(
+        f"{path}: the object spec of scenario {attrs['key']} ({attrs['object_file']}, sha256 {sha[:12]}…) is not on this "
+        "machine, so its symmetry, and the twins of its scenarios, cannot be known"
+    )
 
 
 def distinct_physical(identities: list[Identity]) -> int:

@@ -48,11 +48,20 @@ def describe(path: str | Path, verify: bool = False) -> dict:
     except InputError:
         physical = None
     return {
-        "scenarios": int(attrs["scenarios"]), "physical_scenarios": physical, "split": attrs["split_name"], "content_sha256": attrs["content_sha256"],
-        "m_min": int(ms.min()), "m_median": float(np.median(ms)), "m_max": int(ms.max()), "pairs": pairs,
-        "feasible": feasible, "feasible_fraction": feasible / max(pairs, 1), "scenarios_without_feasible_pair": empty,
-        "reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n}, "verified": verify,
-    }  # fmt: skip
+        "scenarios": int(attrs["scenarios"]),
+        "physical_scenarios": physical,
+        "split": attrs["split_name"],
+        "content_sha256": attrs["content_sha256"],
+        "m_min": int(ms.min()),
+        "m_median": float(np.median(ms)),
+        "m_max": int(ms.max()),
+        "pairs": pairs,
+        "feasible": feasible,
+        "feasible_fraction": feasible / max(pairs, 1),
+        "scenarios_without_feasible_pair": empty,
+        "reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n},
+        "verified": verify,
+    }
 
 
 def contact_sheet(path: str | Path, out: str | Path, count: int = 6) -> None:

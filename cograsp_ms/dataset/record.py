@@ -36,8 +36,9 @@ def model_inputs(scenario, candidates) -> tuple[np.ndarray, np.ndarray, np.ndarr
     dataset record stores and what a CE policy feeds the model at evaluation."""
     world = np.array([c.as_list() for c in candidates], dtype=float).reshape(-1, 6)
     outline = np.array(scenario.object_shape().exterior.coords[:-1])
-    G = np.concatenate([to_map_frame(scenario, world[:, 0:2]), to_map_frame(scenario, world[:, 2:4]),
-                        np.cos(world[:, 4:5]), np.sin(world[:, 4:5])], axis=1)  # fmt: skip
+    G = np.concatenate(
+        [to_map_frame(scenario, world[:, 0:2]), to_map_frame(scenario, world[:, 2:4]), np.cos(world[:, 4:5]), np.sin(world[:, 4:5])], axis=1
+    )
     return to_map_frame(scenario, outline).astype(np.float32), G.astype(np.float32), world[:, 5].astype(np.int64)
 
 

@@ -71,8 +71,10 @@ def check_ray_address(address: str, flag: str = "--ray") -> None:
     try:
         socket.create_connection((host, int(port)), timeout=RAY_PROBE_S).close()
     except OSError as err:
-        raise SpecError(f"{flag} {address}: no Ray cluster answers there ({err.strerror or type(err).__name__}); "
-                        "start one with `ray start --head --port PORT`, or pass --ray alone for a local instance") from None  # fmt: skip
+        raise SpecError(
+            f"{flag} {address}: no Ray cluster answers there ({err.strerror or type(err).__name__}); "
+            "start one with `ray start --head --port PORT`, or pass --ray alone for a local instance"
+        ) from None
 
 
 class RayCluster:

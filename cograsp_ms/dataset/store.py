@@ -105,8 +105,13 @@ def read_attrs(path: Path, remedy: str = "") -> dict:
         with h5py.File(path, "r") as f:
             attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in f.attrs.items()}
     except (OSError, ValueError) as err:
-        where = ("a folder, not a dataset file" if Path(path).is_dir() else "file not found" if not Path(path).exists()
-                 else " ".join(str(err).split())[:160])  # fmt: skip
+        where = (
+            "a folder, not a dataset file"
+            if Path(path).is_dir()
+            else "file not found"
+            if not Path(path).exists()
+            else " ".join(str(err).split())[:160]
+        )
         raise SpecError(f"{path}: not a readable CoGrasp-MS dataset ({where}){remedy}") from None
     if attrs.get("format") != "cograsp-ms-dataset":
         raise SpecError(f"{path}: not a CoGrasp-MS dataset (no 'format' attribute){remedy}")
@@ -167,8 +172,9 @@ def open_run_folder(folder: Path, identity: dict, overwrite: bool) -> None:
         except (OSError, ValueError):
             theirs = None
         if theirs != identity:
-            raise SpecError(f"{folder}: an unfinished run with other settings ({settings_difference(theirs, identity)}); "
-                            "rerun its command, or pass --overwrite")  # fmt: skip
+            raise SpecError(
+                f"{folder}: an unfinished run with other settings ({settings_difference(theirs, identity)}); rerun its command, or pass --overwrite"
+            )
     elif folder.exists():
         shutil.rmtree(folder)
     folder.mkdir(parents=True, exist_ok=True)

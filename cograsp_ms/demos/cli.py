@@ -13,7 +13,6 @@ MODES = ("state", "state_dict", "none", "sensor_data", "pointcloud", "rgbd")
 TEXTURES = ("rgb", "depth", "segmentation", "position", "normal", "albedo")
 
 
-
 def _obs_mode(text: str) -> str:
     """A ManiSkill observation mode: one of MODES, or textures (and state) joined by '+'."""
     parts = text.split("+")
@@ -28,10 +27,15 @@ def add_parsers(sub, add_output) -> None:
     add_output(demos, "--out", folder=True, required=True, help="folder for trajectory.h5/.json; a killed run resumes with the same command")
     demos.add_argument("--policy", default="random", help="pair policy: random (default, seeded), ce, brute_force, oracle, or MODULE:CLASS")
     demos.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled one)")
-    demos.add_argument("--per-scenario", type=positive_int, default=1, help="the first N pairs of the policy's order that the planner can "
-                       "carry are executed, per scenario (default 1)")  # fmt: skip
-    demos.add_argument("--obs-mode", type=_obs_mode, default="state", help="observations stored while recording (default state; "
-                       "replay converts to any other)")  # fmt: skip
+    demos.add_argument(
+        "--per-scenario",
+        type=positive_int,
+        default=1,
+        help="the first N pairs of the policy's order that the planner can carry are executed, per scenario (default 1)",
+    )
+    demos.add_argument(
+        "--obs-mode", type=_obs_mode, default="state", help="observations stored while recording (default state; replay converts to any other)"
+    )
     demos.add_argument("--map-size", type=positive_int, default=224, help="side of the map camera image in pixels (default 224)")
     demos.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
     demos.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="recording processes (default: the core count)")
@@ -59,14 +63,26 @@ def _demos(args) -> dict:
 
     split = load_split(args.split)
     load_policy(args.policy, args.model)  # a bad spec or checkpoint fails here, before any work
-    options = DemoOptions(policy=args.policy, model=args.model, per_scenario=args.per_scenario, obs_mode=args.obs_mode, map_size=args.map_size, limit=args.limit,
-                          seed=args.seed, workers=args.workers, keep_failed=args.keep_failed, overwrite=args.overwrite)  # fmt: skip
+    options = DemoOptions(
+        policy=args.policy,
+        model=args.model,
+        per_scenario=args.per_scenario,
+        obs_mode=args.obs_mode,
+        map_size=args.map_size,
+        limit=args.limit,
+        seed=args.seed,
+        workers=args.workers,
+        keep_failed=args.keep_failed,
+        overwrite=args.overwrite,
+    )
     with terminal_progress(args.json, lambda: _bar(f"demos {split.name}")) as bar:
         summary = collect(split, args.out, options, progress=bar)
     if not args.json:
         per_demo = "" if summary["seconds_per_demo"] is None else f", {summary['seconds_per_demo']:.1f} s per demonstration"
-        print(f"{summary['trajectory']}: {summary['demonstrations']} demonstrations of {summary['episodes']} episodes "
-              f"({summary['failed']} failed){per_demo}")  # fmt: skip
+        print(
+            f"{summary['trajectory']}: {summary['demonstrations']} demonstrations of {summary['episodes']} episodes "
+            f"({summary['failed']} failed){per_demo}"
+        )
     return summary
 
 
@@ -79,10 +95,13 @@ def _bar(desc: str):
 def _replay(args) -> dict:
     from cograsp_ms.demos.replay import replay
 
-    summary = replay(args.traj, args.obs_mode, args.use_env_states, args.use_first_env_state, args.count, args.map_size,
-                     args.wrist_size, quiet=args.json)  # fmt: skip
+    summary = replay(
+        args.traj, args.obs_mode, args.use_env_states, args.use_first_env_state, args.count, args.map_size, args.wrist_size, quiet=args.json
+    )
     if not args.json:
-        print(f"{summary['out']}: {summary['episodes']} episodes ({summary['replay_successes']} succeeded on replay), object "
-              f"within {summary['object_final_error_max_m'] * 1000:.2f} mm of the recording at the end "
-              f"(at most {summary['object_drift_max_m'] * 1000:.2f} mm on the way)")  # fmt: skip
+        print(
+            f"{summary['out']}: {summary['episodes']} episodes ({summary['replay_successes']} succeeded on replay), object "
+            f"within {summary['object_final_error_max_m'] * 1000:.2f} mm of the recording at the end "
+            f"(at most {summary['object_drift_max_m'] * 1000:.2f} mm on the way)"
+        )
     return summary

@@ -15,6 +15,7 @@ import json
 import time
 from collections import Counter
 from dataclasses import asdict, dataclass
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -57,11 +58,21 @@ def identity(split: Split, options: DemoOptions, count: int) -> dict:
     from cograsp_ms.policies.pair_policies import BUNDLED_MODEL
 
     model = (options.model or BUNDLED_MODEL) if options.policy == "ce" else None
-    ident = {"format": "cograsp-ms-demos", "split_name": split.name, "split_sha256": split.sha256, "scenarios": count,
-             "policy": options.policy, "model_sha256": file_sha256(model) if model else None,
-             "per_scenario": options.per_scenario, "obs_mode": options.obs_mode, "map_size": options.map_size,
-             "seed": options.seed, "keep_failed": options.keep_failed, "planner_config": asdict(FAST),
-             "package_version": __version__}  # fmt: skip
+    ident = {
+        "format": "cograsp-ms-demos",
+        "split_name": split.name,
+        "split_sha256": split.sha256,
+        "scenarios": count,
+        "policy": options.policy,
+        "model_sha256": file_sha256(model) if model else None,
+        "per_scenario": options.per_scenario,
+        "obs_mode": options.obs_mode,
+        "map_size": options.map_size,
+        "seed": options.seed,
+        "keep_failed": options.keep_failed,
+        "planner_config": asdict(FAST),
+        "package_version": __version__,
+    }
     return json.loads(json.dumps(ident))  # as it reads back (tuples become lists)
 
 
@@ -100,10 +111,15 @@ def run_scenario(index: int, entry, options: DemoOptions, journal: Journal) -> l
         if plan is None:
             continue
         grasps, seed = (candidates[i], candidates[j]), episode_seed(options.seed, index, k)
-        results.append(journal.add_episode(index, k, lambda folder: {
-            **episode.record(scenario, grasps, plan, seed, folder, options.obs_mode, options.map_size), **about}))  # fmt: skip
+        record = partial(_recorded, scenario, grasps, plan, seed, options, about)
+        results.append(journal.add_episode(index, k, record))
     journal.finish_scenario(index, len(results))
     return results
+
+
+def _recorded(scenario, grasps, plan, seed: int, options: DemoOptions, about: dict, folder) -> dict:
+    """One executed and recorded episode's entry (the journal gives it its folder)."""
+    return {**episode.record(scenario, grasps, plan, seed, folder, options.obs_mode, options.map_size), **about}
 
 
 def collect(split: Split, out: str | Path, options: DemoOptions, progress=None) -> dict:
@@ -131,8 +147,12 @@ def collect(split: Split, out: str | Path, options: DemoOptions, progress=None) 
     def mean(key: str) -> float | None:
         return float(np.mean([r[key] for r in episodes])) if episodes else None
 
-    return {**_summary(out, episodes, start), "resumed_episodes": resumed, "seconds_per_demo": mean("seconds"),
-            "cpu_seconds_per_demo": mean("cpu_seconds")}
+    return {
+        **_summary(out, episodes, start),
+        "resumed_episodes": resumed,
+        "seconds_per_demo": mean("seconds"),
+        "cpu_seconds_per_demo": mean("cpu_seconds"),
+    }
 
 
 def _results(entries, options: DemoOptions, journal: Journal):
@@ -149,12 +169,16 @@ def _results(entries, options: DemoOptions, journal: Journal):
 
 def _assemble(out: Path, split: Split, entries, options: DemoOptions, ident: dict, journal: Journal, results) -> None:
     header = {
-        "env_info": {"env_id": episode.ENV_ID, "env_kwargs": episode.env_kwargs(entries[0].load(), options.obs_mode, options.map_size),
-                     "max_episode_steps": episode.MAX_EPISODE_STEPS},
-        "commit_info": None, "source_type": "motionplanning", "source_desc": episode.SOURCE_DESC,
-        "cograsp": {"run": ident, "split_source": split.source, "action_layout": ACTION_LAYOUT, **code_info(),
-                    "dependencies": dependency_versions()},
-    }  # fmt: skip
+        "env_info": {
+            "env_id": episode.ENV_ID,
+            "env_kwargs": episode.env_kwargs(entries[0].load(), options.obs_mode, options.map_size),
+            "max_episode_steps": episode.MAX_EPISODE_STEPS,
+        },
+        "commit_info": None,
+        "source_type": "motionplanning",
+        "source_desc": episode.SOURCE_DESC,
+        "cograsp": {"run": ident, "split_source": split.source, "action_layout": ACTION_LAYOUT, **code_info(), "dependencies": dependency_versions()},
+    }
     chosen = {KEPT: [], FAILED: []}
     for index in sorted(results):
         for k, result in enumerate(results[index]):
@@ -172,10 +196,18 @@ def _summary(out: Path, episodes: list[dict], start: float) -> dict:
     kept = sum(bool(r["success"]) for r in episodes)
     size = (out / f"{KEPT}.h5").stat().st_size
     failed = out / f"{FAILED}.h5"
-    return {"out": str(out), "trajectory": str(out / f"{KEPT}.h5"), "failed_trajectory": str(failed) if failed.exists() else None,
-            "scenarios_with_episodes": len({r["scenario_index"] for r in episodes}), "episodes": len(episodes),
-            "demonstrations": kept, "failed": len(episodes) - kept, "reasons": dict(Counter(r["reason"] for r in episodes)),
-            "bytes_per_episode": size / kept if kept else None, "seconds": time.perf_counter() - start}  # fmt: skip
+    return {
+        "out": str(out),
+        "trajectory": str(out / f"{KEPT}.h5"),
+        "failed_trajectory": str(failed) if failed.exists() else None,
+        "scenarios_with_episodes": len({r["scenario_index"] for r in episodes}),
+        "episodes": len(episodes),
+        "demonstrations": kept,
+        "failed": len(episodes) - kept,
+        "reasons": dict(Counter(r["reason"] for r in episodes)),
+        "bytes_per_episode": size / kept if kept else None,
+        "seconds": time.perf_counter() - start,
+    }
 
 
 def _finished(out: Path, ident: dict, start: float) -> dict:

@@ -20,8 +20,10 @@ CONTROL_MODE = "pd_joint_pos_base_pose"
 MAX_EPISODE_STEPS = 100_000
 """Far beyond any carry (the task's default, 2000 steps, is 100 s): no recorded step is
 marked truncated. `gym.make(env_id, **env_kwargs)` applies it, as ManiSkill's replay does."""
-SOURCE_DESC = ("CoGrasp-MS: grasp pairs planned by the feasibility oracle (Bezier paths timed with TOPP-RA), executed "
-               "in full physics by policies/transport_executor.py; grasps hold by friction only")  # fmt: skip
+SOURCE_DESC = (
+    "CoGrasp-MS: grasp pairs planned by the feasibility oracle (Bezier paths timed with TOPP-RA), executed "
+    "in full physics by policies/transport_executor.py; grasps hold by friction only"
+)
 
 
 def spec_reference(kind: str, source: str) -> str:
@@ -32,15 +34,26 @@ def spec_reference(kind: str, source: str) -> str:
 
 def scenario_kwargs(scenario) -> dict:
     """The task's scenario keywords (env kwargs and `reset(options=dict(scenario=...))`)."""
-    return dict(scene=spec_reference("scenes", scenario.scene.source), object=spec_reference("objects", scenario.obj.source),
-                table=int(scenario.table), yaw_rad=float(scenario.yaw))  # fmt: skip
+    return dict(
+        scene=spec_reference("scenes", scenario.scene.source),
+        object=spec_reference("objects", scenario.obj.source),
+        table=int(scenario.table),
+        yaw_rad=float(scenario.yaw),
+    )
 
 
 def env_kwargs(scenario, obs_mode: str, map_size: int) -> dict:
     """`gym.make` keywords: CPU physics and a CPU renderer, so a replay can render any
     observation mode from the same kwargs."""
-    return dict(**scenario_kwargs(scenario), map_size=int(map_size), control_mode=CONTROL_MODE, obs_mode=obs_mode,
-                sim_backend="physx_cpu", render_backend="cpu", max_episode_steps=MAX_EPISODE_STEPS)  # fmt: skip
+    return dict(
+        **scenario_kwargs(scenario),
+        map_size=int(map_size),
+        control_mode=CONTROL_MODE,
+        obs_mode=obs_mode,
+        sim_backend="physx_cpu",
+        render_backend="cpu",
+        max_episode_steps=MAX_EPISODE_STEPS,
+    )
 
 
 def reset_kwargs(scenario, pair, seed: int) -> dict:
@@ -62,8 +75,15 @@ def record(scenario, pair, plan, seed: int, folder: Path, obs_mode: str, map_siz
 
     start, cpu = time.perf_counter(), time.process_time()
     env = gym.make(ENV_ID, **env_kwargs(scenario, obs_mode, map_size))
-    recorder = RecordEpisode(FlattenActionSpaceWrapper(env), str(folder), trajectory_name="episode", save_video=False,
-                             save_on_reset=False, source_type="motionplanning", source_desc=SOURCE_DESC)  # fmt: skip
+    recorder = RecordEpisode(
+        FlattenActionSpaceWrapper(env),
+        str(folder),
+        trajectory_name="episode",
+        save_video=False,
+        save_on_reset=False,
+        source_type="motionplanning",
+        source_desc=SOURCE_DESC,
+    )
     try:
         driven = DictActions(recorder)
         driven.reset(**reset_kwargs(scenario, pair, seed))

@@ -39,6 +39,7 @@ def write_trajectories(stem: Path, episodes: list[tuple[Path, dict]], header: di
                 recorded = json.loads((folder / "episode.json").read_text())["episodes"][0]
                 result = json.loads((folder / RESULT).read_text())
                 execution = {k: v for k, v in result.items() if k not in (*TIMINGS, "success", "reason", *about)}
-                entries.append({**recorded, "episode_id": episode_id, "success": result["success"], "reason": result["reason"], **about,
-                                "execution": execution})
+                entries.append(
+                    {**recorded, "episode_id": episode_id, "success": result["success"], "reason": result["reason"], **about, "execution": execution}
+                )
     write_json_atomic(stem.with_suffix(".json"), {**header, "episodes": entries})

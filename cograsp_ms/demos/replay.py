@@ -33,8 +33,16 @@ OBJECT_STATE = "env_states/actors/object"
 """Per step: the object's pose (position, quaternion) and velocities."""
 
 
-def replay(traj_path: str | Path, obs_mode: str, use_env_states: bool = False, use_first_env_state: bool = False,
-           count: int | None = None, map_size: int | None = None, wrist_size: int | None = None, quiet: bool = False) -> dict:  # fmt: skip
+def replay(
+    traj_path: str | Path,
+    obs_mode: str,
+    use_env_states: bool = False,
+    use_first_env_state: bool = False,
+    count: int | None = None,
+    map_size: int | None = None,
+    wrist_size: int | None = None,
+    quiet: bool = False,
+) -> dict:
     """Replay the episodes (failed replays are kept and counted, so drift is measured on
     all), the map camera `map_size` and the wrist cameras `wrist_size` pixels square
     where given; the summary with each episode's drift. The tool runs in a staging folder
@@ -53,9 +61,16 @@ def replay(traj_path: str | Path, obs_mode: str, use_env_states: bool = False, u
         link = staging / f"{stem}.h5"
         link.symlink_to(source.resolve())
         link.with_suffix(".json").write_text(json.dumps(with_cameras(meta, map_size, wrist_size)))
-        args = tool.Args(traj_path=str(link), sim_backend=meta["env_info"]["env_kwargs"].get("sim_backend"), obs_mode=obs_mode,
-                         use_env_states=use_env_states, use_first_env_state=use_first_env_state, save_traj=True, count=count,
-                         allow_failure=True)  # fmt: skip
+        args = tool.Args(
+            traj_path=str(link),
+            sim_backend=meta["env_info"]["env_kwargs"].get("sim_backend"),
+            obs_mode=obs_mode,
+            use_env_states=use_env_states,
+            use_first_env_state=use_first_env_state,
+            save_traj=True,
+            count=count,
+            allow_failure=True,
+        )
         with _quiet(quiet):
             tool.main(args)
         produced = f"{stem}.{obs_mode}.{meta['episodes'][0]['control_mode']}.physx_cpu"
@@ -65,9 +80,14 @@ def replay(traj_path: str | Path, obs_mode: str, use_env_states: bool = False, u
         shutil.rmtree(staging, ignore_errors=True)
     drift = object_drift(source, target)
     replayed = json.loads(target.with_suffix(".json").read_text())["episodes"]
-    return {"out": str(target), "episodes": len(replayed), "replay_successes": sum(bool(e.get("success")) for e in replayed),
-            "object_drift_max_m": max(d["max_m"] for d in drift), "object_final_error_max_m": max(d["final_m"] for d in drift),
-            "per_episode": drift}  # fmt: skip
+    return {
+        "out": str(target),
+        "episodes": len(replayed),
+        "replay_successes": sum(bool(e.get("success")) for e in replayed),
+        "object_drift_max_m": max(d["max_m"] for d in drift),
+        "object_final_error_max_m": max(d["final_m"] for d in drift),
+        "per_episode": drift,
+    }
 
 
 def with_cameras(meta: dict, map_size: int | None, wrist_size: int | None) -> dict:

@@ -10,33 +10,44 @@ from cograsp_ms.recording import VIDEO_SIZE
 from cograsp_ms.stats import format_rate
 
 
-
 def add_parsers(sub, add_output) -> None:
     p = sub.add_parser("evaluate", help="task evaluation in full physics: a policy's pairs planned and executed until one carries the object")
     p.add_argument("--split", required=True, help="shipped split name (generalization, train, lab, smoke, ...) or a split .json")
     p.add_argument("--policy", default="ce", help="ce (default), random, brute_force, oracle, or MODULE:CLASS (your own, see README)")
     p.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled assets/models/ce_train.pt)")
-    p.add_argument("--baselines", nargs="*", default=["random"], metavar="POLICY",
-                   help="policies evaluated beside it under the same protocol (default: random; e.g. random brute_force)")  # fmt: skip
+    p.add_argument(
+        "--baselines",
+        nargs="*",
+        default=["random"],
+        metavar="POLICY",
+        help="policies evaluated beside it under the same protocol (default: random; e.g. random brute_force)",
+    )
     p.add_argument("--k", nargs="+", type=positive_int, default=[1, 3, 5], help="success@k reported for these k; max(k) pairs are tried")
     p.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
     p.add_argument("--workers", type=positive_int, default=1, help="scenarios evaluated in parallel processes (default 1)")
     p.add_argument("--seed", type=seed, default=0, help="seed of the random policy's draws (per scenario)")
     p.add_argument("--max-plans", type=positive_int, default=2000, help="pairs brute force may plan per scenario before it gives up")
-    p.add_argument("--policy-timeout", type=positive_float, default=60.0, metavar="SECONDS",
-                   help="a MODULE:CLASS policy taking longer per scenario is stopped, recorded as policy_error (default 60)")  # fmt: skip
+    p.add_argument(
+        "--policy-timeout",
+        type=positive_float,
+        default=60.0,
+        metavar="SECONDS",
+        help="a MODULE:CLASS policy taking longer per scenario is stopped, recorded as policy_error (default 60)",
+    )
     add_output(p, "--out", folder=True, default=None, help="folder for episodes.jsonl, report.md and figures (default: outputs/evaluate/SPLIT)")
     add_output(p, "--videos", folder=True, default=None, help="film the evaluated policy's executions into this folder")
     p.add_argument("--video-episodes", type=positive_int, default=3, help="film the first N scenarios (default 3)")
     p.add_argument("--video-failures", action="store_true", help="film every scenario, keep only failed executions")
-    p.add_argument("--video-size", type=video_size, default=VIDEO_SIZE, metavar="WxH", help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})")
+    p.add_argument(
+        "--video-size", type=video_size, default=VIDEO_SIZE, metavar="WxH", help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})"
+    )
     p.set_defaults(handler=_evaluate)
 
 
 def _evaluate(args) -> dict:
     from cograsp_ms.dataset.splits import load_split
     from cograsp_ms.evaluation.report import summarise, write_report
-    from cograsp_ms.evaluation.run import EvaluationSettings, policy_name, evaluate
+    from cograsp_ms.evaluation.run import EvaluationSettings, evaluate, policy_name
     from cograsp_ms.policies.pair_policies import BUNDLED_MODEL, load_policy
     from cograsp_ms.writing import check_output
 
@@ -47,10 +58,18 @@ def _evaluate(args) -> dict:
     for spec in args.baselines:
         load_policy(spec, args.model, flag="--baselines")
     policies = tuple(dict.fromkeys([args.policy, *args.baselines]))
-    settings = EvaluationSettings(policies=policies, model=str(args.model or BUNDLED_MODEL), ks=tuple(sorted(set(args.k))), seed=args.seed,
-                                  max_plans=args.max_plans, videos=args.videos, video_episodes=args.video_episodes,
-                                  video_failures=args.video_failures, video_size=args.video_size,
-                                  policy_timeout=args.policy_timeout)  # fmt: skip
+    settings = EvaluationSettings(
+        policies=policies,
+        model=str(args.model or BUNDLED_MODEL),
+        ks=tuple(sorted(set(args.k))),
+        seed=args.seed,
+        max_plans=args.max_plans,
+        videos=args.videos,
+        video_episodes=args.video_episodes,
+        video_failures=args.video_failures,
+        video_size=args.video_size,
+        policy_timeout=args.policy_timeout,
+    )
     with terminal_progress(args.json, lambda: _bar(f"evaluate {split.name}")) as bar:
         run = evaluate(split, out, settings, limit=args.limit, workers=args.workers, progress=bar)
     names = [policy_name(spec) for spec in policies]

@@ -51,8 +51,10 @@ class EpisodeStore:
             header, self.episodes, end = read_episodes(self.path)
             if header["settings"] != settings:
                 changed = sorted(k for k in {*settings, *header["settings"]} if settings.get(k) != header["settings"].get(k))
-                raise InputError(f"--out {self.path.parent}: {self.path.name} holds an evaluation with other settings "
-                                 f"({', '.join(changed)}); choose another --out or delete it")  # fmt: skip
+                raise InputError(
+                    f"--out {self.path.parent}: {self.path.name} holds an evaluation with other settings "
+                    f"({', '.join(changed)}); choose another --out or delete it"
+                )
             with open(self.path, "r+b") as f:
                 f.truncate(end)
         else:

@@ -17,14 +17,23 @@ import numbers
 import signal
 import threading
 import time
+from collections.abc import Callable
 from contextlib import contextmanager
-from typing import Callable
 
 from cograsp_ms import interrupts
 from cograsp_ms.reasons import Reason
 
-EXECUTION_FIELDS = ("task_success", "step_failure", "max_slip_m", "reach_min_m", "reach_max_m", "final_pos_err_m",
-                    "final_yaw_err_rad", "object_pos_err_max_m", "sim_seconds")  # fmt: skip
+EXECUTION_FIELDS = (
+    "task_success",
+    "step_failure",
+    "max_slip_m",
+    "reach_min_m",
+    "reach_max_m",
+    "final_pos_err_m",
+    "final_yaw_err_rad",
+    "object_pos_err_max_m",
+    "sim_seconds",
+)
 """What an attempt keeps of an ExecutionResult (the rest is in the executor's own JSON)."""
 
 
@@ -56,15 +65,20 @@ def run_episode(query, policy, attempts: int, execute: Callable, timeout: float 
         start = time.perf_counter()
         plan, planned = query.plan(i, j)
         plan_s = time.perf_counter() - start
-        attempt = {"pair": [i, j], "planned": str(planned), "swings": bool(plan is not None and plan.swings),
-                   "policy_s": policy_s, "plan_s": plan_s}  # fmt: skip
+        attempt = {"pair": [i, j], "planned": str(planned), "swings": bool(plan is not None and plan.swings), "policy_s": policy_s, "plan_s": plan_s}
         if plan is None:
             attempt.update(executed=False, success=False, reason=str(Reason.PLAN_INFEASIBLE), execute_s=0.0, video=None)
         else:
             result, video = execute(i, j, plan)
             details = result.to_json()
-            attempt.update(executed=True, success=bool(result.success), reason=str(result.reason), execute_s=result.wall_seconds,
-                           video=video, **{k: details[k] for k in EXECUTION_FIELDS})  # fmt: skip
+            attempt.update(
+                executed=True,
+                success=bool(result.success),
+                reason=str(result.reason),
+                execute_s=result.wall_seconds,
+                video=video,
+                **{k: details[k] for k in EXECUTION_FIELDS},
+            )
         elapsed += policy_s + plan_s + attempt["execute_s"]
         attempt["elapsed_s"] = elapsed
         attempt["elapsed_cpu_s"] = time.process_time() - cpu - query.observation_cpu_seconds
@@ -74,12 +88,18 @@ def run_episode(query, policy, attempts: int, execute: Callable, timeout: float 
             break
     first = next((n for n, a in enumerate(out, 1) if a["success"]), None)
     return {
-        "policy": policy.name, "m": m, "attempts": out, "success": first is not None, "first_success": first, "policy_error": error,
+        "policy": policy.name,
+        "m": m,
+        "attempts": out,
+        "success": first is not None,
+        "first_success": first,
+        "policy_error": error,
         "planner_calls_to_success": out[first - 1]["planner_calls"] if first else None,
         "seconds_to_success": out[first - 1]["elapsed_s"] if first else None,
         "cpu_seconds_to_success": out[first - 1]["elapsed_cpu_s"] if first else None,
-        "planner_calls": query.planner_calls, "seconds": elapsed,
-    }  # fmt: skip
+        "planner_calls": query.planner_calls,
+        "seconds": elapsed,
+    }
 
 
 _END = object()

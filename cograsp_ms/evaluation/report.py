@@ -40,15 +40,20 @@ def summarise(episodes: list[dict], names: list[str], ks: list[int]) -> dict:
     for k in ks:
         out[f"top{k}"] = success_at(primary, k)
         out[f"random_top{k}"] = success_at(by_policy.get("random", []), k)
-    out["policies"] = {n: {**{f"top{k}": success_at(eps, k) for k in ks}, "scenarios": len(eps),
-                           "intervals": {f"top{k}": success_rate(eps, k) for k in ks}} for n, eps in by_policy.items()}  # fmt: skip
+    out["policies"] = {
+        n: {**{f"top{k}": success_at(eps, k) for k in ks}, "scenarios": len(eps), "intervals": {f"top{k}": success_rate(eps, k) for k in ks}}
+        for n, eps in by_policy.items()
+    }
     out["per_object"] = _grouped(by_policy, lambda e: e["object"], top)
     out["per_table"] = _grouped(by_policy, lambda e: f"{e['scene']}/t{e['table']}", top)
     out["agreement"] = agreement(episodes)
-    out["reasons"] = {n: dict(Counter(_failure(a) for e in eps for a in e["attempts"] if not a["success"]).most_common()) for n, eps in by_policy.items()}
+    out["reasons"] = {
+        n: dict(Counter(_failure(a) for e in eps for a in e["attempts"] if not a["success"]).most_common()) for n, eps in by_policy.items()
+    }
     out["cost_to_success"] = cost_to_success(by_policy)
-    out["policy_errors"] = {n: [{"scenario": e["scenario"], "error": e["policy_error"]} for e in eps if e.get("policy_error")]
-                            for n, eps in by_policy.items()}  # fmt: skip
+    out["policy_errors"] = {
+        n: [{"scenario": e["scenario"], "error": e["policy_error"]} for e in eps if e.get("policy_error")] for n, eps in by_policy.items()
+    }
     return out
 
 
@@ -62,14 +67,31 @@ def _grouped(by_policy: dict, key, k: int) -> dict:
     for name, eps in by_policy.items():
         for e in eps:
             groups[key(e)][name].append(e)
-    return {g: {"scenarios": max(len(v) for v in per.values()), "mean_m": float(np.mean([e["m"] for e in next(iter(per.values()))])),
-                **{name: success_at(v, k) for name, v in per.items()}} for g, per in sorted(groups.items())}  # fmt: skip
+    return {
+        g: {
+            "scenarios": max(len(v) for v in per.values()),
+            "mean_m": float(np.mean([e["m"] for e in next(iter(per.values()))])),
+            **{name: success_at(v, k) for name, v in per.items()},
+        }
+        for g, per in sorted(groups.items())
+    }
 
 
 def agreement(episodes: list[dict]) -> dict:
     executed = [(e, a) for e in episodes for a in e["attempts"] if a["executed"]]
-    disagree = [{"scenario": e["scenario"], "policy": e["policy"], "pair": a["pair"], "planned": a["planned"], "reason": a["reason"],
-                 "max_slip_m": a.get("max_slip_m"), "final_pos_err_m": a.get("final_pos_err_m")} for e, a in executed if not a["success"]]  # fmt: skip
+    disagree = [
+        {
+            "scenario": e["scenario"],
+            "policy": e["policy"],
+            "pair": a["pair"],
+            "planned": a["planned"],
+            "reason": a["reason"],
+            "max_slip_m": a.get("max_slip_m"),
+            "final_pos_err_m": a.get("final_pos_err_m"),
+        }
+        for e, a in executed
+        if not a["success"]
+    ]
     n = len(executed)
     return {"executed": n, "succeeded": n - len(disagree), "rate": (n - len(disagree)) / n if n else None, "disagreements": disagree}
 
@@ -114,23 +136,47 @@ def write_report(out_dir: str | Path, summary: dict, episodes: list[dict], title
 
     out_dir = Path(out_dir)
     names, ks = list(summary["policies"]), summary["k"]
-    lines = [f"# Evaluation: {title}", "", f"{summary['episodes']} scenarios; success@k = the object arrived, held by friction, "
-             f"within the first k pairs of the policy's order (an unplannable pair is a failed attempt).", "",
-             "| policy | " + " | ".join(f"success@{k}" for k in ks) + " |", "|---" * (len(ks) + 1) + "|"]  # fmt: skip
+    lines = [
+        f"# Evaluation: {title}",
+        "",
+        f"{summary['episodes']} scenarios; success@k = the object arrived, held by friction, "
+        f"within the first k pairs of the policy's order (an unplannable pair is a failed attempt).",
+        "",
+        "| policy | " + " | ".join(f"success@{k}" for k in ks) + " |",
+        "|---" * (len(ks) + 1) + "|",
+    ]
     lines += [f"| {n} | " + " | ".join(_pct(summary["policies"][n][f"top{k}"]) for k in ks) + " |" for n in names]
-    lines += ["", "With n of N and the Wilson 95 % interval:", "", "| policy | " + " | ".join(f"success@{k}" for k in ks) + " |",
-              "|---" * (len(ks) + 1) + "|"]  # fmt: skip
+    lines += [
+        "",
+        "With n of N and the Wilson 95 % interval:",
+        "",
+        "| policy | " + " | ".join(f"success@{k}" for k in ks) + " |",
+        "|---" * (len(ks) + 1) + "|",
+    ]
     lines += [f"| {n} | " + " | ".join(format_rate(summary["policies"][n]["intervals"][f"top{k}"]) for k in ks) + " |" for n in names]
     errors = {n: v for n, v in summary["policy_errors"].items() if v}
     for n, v in errors.items():
-        lines += ["", f"Policy {n} failed in {len(v)} scenario(s), counted as failures: " + "; ".join(f"{e['scenario']}: {e['error']}" for e in v[:5])]
-    lines += ["", "## Planner calls and seconds to the first physical success", "",
-              "On the scenarios where both policies succeeded; mean / median.", "",
-              "| policy | scenarios | planner calls | wall seconds | CPU seconds |", "|---|---|---|---|---|"]  # fmt: skip
+        lines += [
+            "",
+            f"Policy {n} failed in {len(v)} scenario(s), counted as failures: " + "; ".join(f"{e['scenario']}: {e['error']}" for e in v[:5]),
+        ]
+    lines += [
+        "",
+        "## Planner calls and seconds to the first physical success",
+        "",
+        "On the scenarios where both policies succeeded; mean / median.",
+        "",
+        "| policy | scenarios | planner calls | wall seconds | CPU seconds |",
+        "|---|---|---|---|---|",
+    ]
     for other, cost in summary["cost_to_success"].items():
         for n in (names[0], other):
             c = cost[n]
-            lines.append(f"| {n if n == other else f'{n} (vs {other})'} | {cost['scenarios']} | " + " | ".join(f"{_num(c[f'{k}_mean'])} / {_num(c[f'{k}_median'])}" for k, _ in COSTS) + " |")
+            lines.append(
+                f"| {n if n == other else f'{n} (vs {other})'} | {cost['scenarios']} | "
+                + " | ".join(f"{_num(c[f'{k}_mean'])} / {_num(c[f'{k}_median'])}" for k, _ in COSTS)
+                + " |"
+            )
     figures = {"success_by_group.png": _by_group, "success_vs_candidates.png": _vs_candidates, "reasons.png": _reasons}
     for name, draw in figures.items():
         fig = draw(plt, summary, episodes, names)
@@ -138,21 +184,35 @@ def write_report(out_dir: str | Path, summary: dict, episodes: list[dict], title
             fig.savefig(tmp, dpi=110, format="png")
         plt.close(fig)
     top = max(ks)
-    lines += ["", f"## Per object and per table (success@{top})", "", "![per object and table](success_by_group.png)", "",
-              "![success vs candidates](success_vs_candidates.png)", ""]  # fmt: skip
+    lines += [
+        "",
+        f"## Per object and per table (success@{top})",
+        "",
+        "![per object and table](success_by_group.png)",
+        "",
+        "![success vs candidates](success_vs_candidates.png)",
+        "",
+    ]
     lines += ["| group | scenarios | mean m | " + " | ".join(names) + " |", "|---" * (3 + len(names)) + "|"]
     for group in ("per_object", "per_table"):
         for g, row in summary[group].items():
             lines.append(f"| {g} | {row['scenarios']} | {row['mean_m']:.0f} | " + " | ".join(_pct(row.get(n)) for n in names) + " |")
     agree = summary["agreement"]
-    lines += ["", "## Planner label against the physical outcome", "",
-              f"{agree['succeeded']} of {agree['executed']} planner-feasible pairs executed succeeded in physics ({_pct(agree['rate'])}). "
-              "Pairs the planner rejects are not executed.", ""]  # fmt: skip
+    lines += [
+        "",
+        "## Planner label against the physical outcome",
+        "",
+        f"{agree['succeeded']} of {agree['executed']} planner-feasible pairs executed succeeded in physics ({_pct(agree['rate'])}). "
+        "Pairs the planner rejects are not executed.",
+        "",
+    ]
     if agree["disagreements"]:
         lines += ["| scenario | policy | pair | planner | physics | slip (mm) | goal error (m) |", "|---|---|---|---|---|---|---|"]
         for d in agree["disagreements"]:
-            lines.append(f"| {d['scenario']} | {d['policy']} | {d['pair'][0]}, {d['pair'][1]} | {d['planned']} | {d['reason']} | "
-                         f"{_num(None if d['max_slip_m'] is None else 1000 * d['max_slip_m'])} | {_num(d['final_pos_err_m'])} |")  # fmt: skip
+            lines.append(
+                f"| {d['scenario']} | {d['policy']} | {d['pair'][0]}, {d['pair'][1]} | {d['planned']} | {d['reason']} | "
+                f"{_num(None if d['max_slip_m'] is None else 1000 * d['max_slip_m'])} | {_num(d['final_pos_err_m'])} |"
+            )
     lines += ["", "## Failed attempts by reason", "", "![reasons](reasons.png)", ""]
     videos = [(e, a) for e in episodes for a in e["attempts"] if a.get("video")]
     if videos:

@@ -47,9 +47,16 @@ class EvaluationSettings:
 
     def comparable(self, split) -> dict:
         """What must match for episodes to be pooled (the header of the episodes file)."""
-        return {"split": split.name, "split_sha256": split.sha256, "policies": list(self.policies),
-                "model_sha256": file_sha256(self.model) if "ce" in self.policies else None,
-                "ks": list(self.ks), "seed": self.seed, "max_plans": self.max_plans, "policy_timeout": self.policy_timeout}  # fmt: skip
+        return {
+            "split": split.name,
+            "split_sha256": split.sha256,
+            "policies": list(self.policies),
+            "model_sha256": file_sha256(self.model) if "ce" in self.policies else None,
+            "ks": list(self.ks),
+            "seed": self.seed,
+            "max_plans": self.max_plans,
+            "policy_timeout": self.policy_timeout,
+        }
 
 
 _renderer = None
@@ -80,10 +87,14 @@ def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies:
         query = PairQuery(scenario, candidates, [settings.seed, index], render_map, FeasibilityOracle(scenario, candidates=candidates))
         filming = settings.videos is not None and spec == settings.policies[0] and (settings.video_failures or index < settings.video_episodes)
 
-        def execute(i, j, plan):
+        def execute(i, j, plan, filming=filming):
             from cograsp_ms.video import VideoSettings
 
-            video = VideoSettings(settings.videos, settings.video_size, render_map(), f"{index:04d}_{entry.key().replace('/', '_')}_pair{i}-{j}") if filming else None
+            video = (
+                VideoSettings(settings.videos, settings.video_size, render_map(), f"{index:04d}_{entry.key().replace('/', '_')}_pair{i}-{j}")
+                if filming
+                else None
+            )
             result, path = execute_plan(scenario, (candidates[i], candidates[j]), plan, video)
             if path is not None and settings.video_failures and result.success:
                 os.unlink(path)
@@ -93,8 +104,19 @@ def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies:
         attempts = settings.max_plans if getattr(policy, "until_success", False) else max(settings.ks)
         episode = run_episode(query, policy, attempts, execute, settings.policy_timeout if ":" in spec else None)
         scene, obj = Path(entry.scene).stem, Path(entry.object).stem
-        out.append({"index": index, "scenario": entry.key(), "scene": scene, "object": obj, "table": entry.table,
-                    "yaw_index": entry.yaw_index, "spec": spec, **episode, "git_commit": code_info()["git_commit"]})  # fmt: skip
+        out.append(
+            {
+                "index": index,
+                "scenario": entry.key(),
+                "scene": scene,
+                "object": obj,
+                "table": entry.table,
+                "yaw_index": entry.yaw_index,
+                "spec": spec,
+                **episode,
+                "git_commit": code_info()["git_commit"],
+            }
+        )
     return out
 
 

@@ -133,8 +133,27 @@ def _collide(verts, counts, centres, radii, radius, poses, ov, oc, ocent, orad, 
     moved = np.empty((verts.shape[1], 2))
     first = -1
     for p in range(poses.shape[0]):
-        out[p] = body_hits(verts, counts, centres, radii, radius, poses[p, 0], poses[p, 1], poses[p, 2],
-                           ov, oc, ocent, orad, margin, field, fx0, fy0, fres, slack, moved)  # fmt: skip
+        out[p] = body_hits(
+            verts,
+            counts,
+            centres,
+            radii,
+            radius,
+            poses[p, 0],
+            poses[p, 1],
+            poses[p, 2],
+            ov,
+            oc,
+            ocent,
+            orad,
+            margin,
+            field,
+            fx0,
+            fy0,
+            fres,
+            slack,
+            moved,
+        )
         if out[p] and first < 0:
             first = p
             if first_only:
@@ -148,8 +167,26 @@ def _run(body: ConvexSet, poses: np.ndarray, obstacles: ConvexSet, margin: float
     f = _NO_FIELD if field is None else field
     first = -1
     if len(obstacles.counts) and len(body.counts):
-        first = _collide(body.vertices, body.counts, body.centres, body.radii, body.radius, poses, obstacles.vertices, obstacles.counts,
-                         obstacles.centres, obstacles.radii, float(margin), f.values, f.x0, f.y0, FIELD_RES, FIELD_SLACK, first_only, out)  # fmt: skip
+        first = _collide(
+            body.vertices,
+            body.counts,
+            body.centres,
+            body.radii,
+            body.radius,
+            poses,
+            obstacles.vertices,
+            obstacles.counts,
+            obstacles.centres,
+            obstacles.radii,
+            float(margin),
+            f.values,
+            f.x0,
+            f.y0,
+            FIELD_RES,
+            FIELD_SLACK,
+            first_only,
+            out,
+        )
     return out, first
 
 

@@ -51,23 +51,51 @@ def _object_mask(xs, ys, sure, verts, counts, centres, radii, radius, ov, oc, oc
             for ix in range(xs.shape[0]):
                 if sure[iy, ix] or not (out[t1, iy, ix] or out[t2, iy, ix]):
                     continue
-                if body_hits(verts, counts, centres, radii, radius, xs[ix], ys[iy], yaw, ov, oc, ocent, orad, margin, field, fx0, fy0, fres, slack, moved):
+                if body_hits(
+                    verts, counts, centres, radii, radius, xs[ix], ys[iy], yaw, ov, oc, ocent, orad, margin, field, fx0, fy0, fres, slack, moved
+                ):
                     out[t1, iy, ix] = out[t2, iy, ix] = 0
 
 
 @numba.njit(cache=True)
-def _base_mask(xs, ys, rx, ry, phi, field, fx0, fy0, fres, a_out, r_out, b_in, r_in, slack, under, rect, ov, oc, ocent, orad, margin, out):  # fmt: skip
+def _base_mask(xs, ys, rx, ry, phi, field, fx0, fy0, fres, a_out, r_out, b_in, r_in, slack, under, rect, ov, oc, ocent, orad, margin, out):
     """out[t, y, x] (the object's mask on entry) = 0 where the attached base, at the
     cell's yaw or a half-step either side, comes within `margin` of an obstacle."""
     nt = out.shape[0]
     for u in range(2 * nt):
-        _base_mask_at(u // 2, (u + 1) // 2 % nt, -math.pi + u * math.pi / nt, xs, ys, rx, ry, phi, field, fx0, fy0, fres,
-                      a_out, r_out, b_in, r_in, slack, under, rect, ov, oc, ocent, orad, margin, out)  # fmt: skip
+        _base_mask_at(
+            u // 2,
+            (u + 1) // 2 % nt,
+            -math.pi + u * math.pi / nt,
+            xs,
+            ys,
+            rx,
+            ry,
+            phi,
+            field,
+            fx0,
+            fy0,
+            fres,
+            a_out,
+            r_out,
+            b_in,
+            r_in,
+            slack,
+            under,
+            rect,
+            ov,
+            oc,
+            ocent,
+            orad,
+            margin,
+            out,
+        )
 
 
 @numba.njit(cache=True)
-def _base_mask_at(t1, t2, yaw, xs, ys, rx, ry, phi, field, fx0, fy0, fres,
-                  a_out, r_out, b_in, r_in, slack, under, rect, ov, oc, ocent, orad, margin, out):  # fmt: skip
+def _base_mask_at(
+    t1, t2, yaw, xs, ys, rx, ry, phi, field, fx0, fy0, fres, a_out, r_out, b_in, r_in, slack, under, rect, ov, oc, ocent, orad, margin, out
+):
     """One yaw sample, shared by cells t1 and t2 (the same cell at its centre yaw)."""
     moved = np.empty((4, 2))
     c, s = np.cos(yaw), np.sin(yaw)
@@ -87,13 +115,13 @@ def _base_mask_at(t1, t2, yaw, xs, ys, rx, ry, phi, field, fx0, fy0, fres,
             if ix <= clear_to or not (out[t1, iy, ix] or out[t2, iy, ix]):
                 continue
             X, Y = xs[ix] + ox, ys[iy] + oy
-            d_out = min(field_at(field, fx0, fy0, fres, X + a_out * cp, Y + a_out * sp),
-                        field_at(field, fx0, fy0, fres, X - a_out * cp, Y - a_out * sp))  # fmt: skip
+            d_out = min(
+                field_at(field, fx0, fy0, fres, X + a_out * cp, Y + a_out * sp), field_at(field, fx0, fy0, fres, X - a_out * cp, Y - a_out * sp)
+            )
             if d_out > clear:
                 clear_to = ix + int(math.ceil((d_out - clear) / step)) - 1
                 continue
-            d_in = min(field_at(field, fx0, fy0, fres, X + b_in * cp, Y + b_in * sp),
-                       field_at(field, fx0, fy0, fres, X - b_in * cp, Y - b_in * sp))  # fmt: skip
+            d_in = min(field_at(field, fx0, fy0, fres, X + b_in * cp, Y + b_in * sp), field_at(field, fx0, fy0, fres, X - b_in * cp, Y - b_in * sp))
             if d_in < hit:
                 out[t1, iy, ix] = out[t2, iy, ix] = 0
                 blocked_to = ix + int(math.ceil((hit - d_in) / step)) - 1
@@ -233,8 +261,27 @@ class FormationSpace:
         sure = f.at(gx, gy) > body.radius + self.object_margin + FIELD_SLACK
         free = np.ones(lat.shape, dtype=np.uint8) if outside is None else outside.copy()
         free[:, wy, wx] = 1
-        _object_mask(xs, ys, sure, body.vertices, body.counts, body.centres, body.radii, body.radius, walls.vertices, walls.counts,
-                     walls.centres, walls.radii, self.object_margin, f.values, f.x0, f.y0, FIELD_RES, FIELD_SLACK, free[:, wy, wx])  # fmt: skip
+        _object_mask(
+            xs,
+            ys,
+            sure,
+            body.vertices,
+            body.counts,
+            body.centres,
+            body.radii,
+            body.radius,
+            walls.vertices,
+            walls.counts,
+            walls.centres,
+            walls.radii,
+            self.object_margin,
+            f.values,
+            f.x0,
+            f.y0,
+            FIELD_RES,
+            FIELD_SLACK,
+            free[:, wy, wx],
+        )
         return free
 
     def base_mask(self, offset) -> np.ndarray:
@@ -268,7 +315,28 @@ class FormationSpace:
         wy, wx = self.window
         out = self.object_free.copy() if self.coarser is None else self.refined(self.coarser.base_mask(offset)) & self.object_free
         out[:, wy, wx] = self.object_free[:, wy, wx]
-        _base_mask(lat.xs()[wx], lat.ys()[wy], offset[0], offset[1], offset[2], f.values, f.x0, f.y0, FIELD_RES,
-                   self._a_out, self._r_out, self._b_in, self._r_in, FIELD_SLACK, FIELD_UNDERSTATES, self._rect, obs.vertices, obs.counts,
-                   obs.centres, obs.radii, self.base_margin, out[:, wy, wx])  # fmt: skip
+        _base_mask(
+            lat.xs()[wx],
+            lat.ys()[wy],
+            offset[0],
+            offset[1],
+            offset[2],
+            f.values,
+            f.x0,
+            f.y0,
+            FIELD_RES,
+            self._a_out,
+            self._r_out,
+            self._b_in,
+            self._r_in,
+            FIELD_SLACK,
+            FIELD_UNDERSTATES,
+            self._rect,
+            obs.vertices,
+            obs.counts,
+            obs.centres,
+            obs.radii,
+            self.base_margin,
+            out[:, wy, wx],
+        )
         return out

@@ -7,7 +7,6 @@ handle by its swing angle (zero all along for a rigid formation).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field, replace
 
 import numba
@@ -94,14 +93,25 @@ class Plan:
         """The same motion with the robots' roles exchanged."""
         control = self.path.control[..., [0, 1, 2, 4, 3]]
         boxes = [(lo[[0, 1, 2, 4, 3]], hi[[0, 1, 2, 4, 3]]) for lo, hi in self.boxes]
-        return replace(self, pair=self.pair[::-1], path=BezierPath(control), offsets=self.offsets[::-1].copy(),
-                       grasp_local=self.grasp_local[::-1].copy(), boxes=boxes)  # fmt: skip
+        return replace(
+            self,
+            pair=self.pair[::-1],
+            path=BezierPath(control),
+            offsets=self.offsets[::-1].copy(),
+            grasp_local=self.grasp_local[::-1].copy(),
+            boxes=boxes,
+        )
 
     def sample(self, max_step: float = MAX_STEP, max_turn: float = MAX_TURN) -> np.ndarray:
         """Path parameters dense enough that no centre moves more than max_step and no yaw
         more than max_turn between samples."""
-        return _samples(np.ascontiguousarray(self.path.control, dtype=float), np.ascontiguousarray(self.offsets, dtype=float),
-                        np.ascontiguousarray(self.grasp_local, dtype=float), float(max_step), float(max_turn))  # fmt: skip
+        return _samples(
+            np.ascontiguousarray(self.path.control, dtype=float),
+            np.ascontiguousarray(self.offsets, dtype=float),
+            np.ascontiguousarray(self.grasp_local, dtype=float),
+            float(max_step),
+            float(max_turn),
+        )
 
     def poses(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Object frames (N, 3) and base poses (N, 2, 3) at path parameters s."""

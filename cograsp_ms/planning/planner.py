@@ -151,8 +151,14 @@ def _pooled(fine: np.ndarray) -> np.ndarray:
 class TransportPlanner:
     """Plans pairs of one scenario's candidates; masks are built lazily and shared."""
 
-    def __init__(self, scenario: Scenario, candidates: list[Candidate], config: PlannerConfig = FAST,
-                 parent: TransportPlanner | None = None, window: tuple[slice, slice] | None = None):  # fmt: skip
+    def __init__(
+        self,
+        scenario: Scenario,
+        candidates: list[Candidate],
+        config: PlannerConfig = FAST,
+        parent: TransportPlanner | None = None,
+        window: tuple[slice, slice] | None = None,
+    ):
         self.scenario, self.candidates, self.config = scenario, candidates, config
         self.parent, self.window = parent, window
         """A fallback planner (`fine`, `fine_start`) knows the planner it stands in for; with
@@ -276,8 +282,9 @@ class TransportPlanner:
         lat, goal, c, k = self.lattice, self.scenario.goal, self.config, 2 if coarse else 1
         shift, radius = (lat.step / 2, c.goal_radius + lat.step * math.sqrt(2) / 2) if coarse else (0.0, c.goal_radius)
         key = (*what, coarse, tuple(goal), c.goal_radius, c.yaw_radius)
-        return self.space.derived(key, lambda: cost_to_go(mask(), goal[0], goal[1], radius, lat.x0 + shift, lat.y0 + shift, k * lat.step,
-                                                          k * lat.yaw_step, c.yaw_radius))  # fmt: skip
+        return self.space.derived(
+            key, lambda: cost_to_go(mask(), goal[0], goal[1], radius, lat.x0 + shift, lat.y0 + shift, k * lat.step, k * lat.yaw_step, c.yaw_radius)
+        )
 
     def _start_layer(self, stack: np.ndarray) -> int:
         """The unswung layer of a mask stack: every search starts there."""
@@ -329,8 +336,9 @@ class TransportPlanner:
                 return cell
         return None
 
-    def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False, stack_b=None,
-                any_path: bool = False) -> np.ndarray:  # fmt: skip
+    def _search(
+        self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False, stack_b=None, any_path: bool = False
+    ) -> np.ndarray:
         """A* states from `cell` with both bases unswung, for candidates a and b (None: the
         object alone) on the lattice or its 2x pooling; `stack_b` replaces b's masks. With
         `any_path` only whether there is a path matters, not its cost (search.GREED)."""
@@ -342,8 +350,24 @@ class TransportPlanner:
         h_plane = np.maximum(self._plane_heuristic(a, flexible, coarse), self._plane_heuristic(b, flexible, coarse))
         epoch = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size)
         w = self._workspace
-        return astar(stack_a, stack_b, allowed, self.swing_costs, self.swing_costs, np.array(start), self._cell_heuristic(coarse),
-                     h_plane, k * lat.step, k * lat.yaw_step, self.config.yaw_radius, GREED if any_path else 1.0, w.g, w.move, w.stamp, epoch)  # fmt: skip
+        return astar(
+            stack_a,
+            stack_b,
+            allowed,
+            self.swing_costs,
+            self.swing_costs,
+            np.array(start),
+            self._cell_heuristic(coarse),
+            h_plane,
+            k * lat.step,
+            k * lat.yaw_step,
+            self.config.yaw_radius,
+            GREED if any_path else 1.0,
+            w.g,
+            w.move,
+            w.stamp,
+            epoch,
+        )
 
     def single_feasible(self, i: int) -> bool:
         """Can candidate i's base, attached alone to the object (swinging if it must), carry
@@ -526,8 +550,15 @@ class TransportPlanner:
                 a, b = configs[begin - 1], configs[begin]
                 lo.append(np.minimum(a, b) - half)
                 hi.append(np.maximum(a, b) + half)
-            junctions, boxes = grow_boxes(free, stack_a[mode_a[begin]], stack_b[mode_b[begin]], t_unwrapped[begin:end],
-                                          y_idx[begin:end], x_idx[begin:end], self.config.max_box_cells)  # fmt: skip
+            junctions, boxes = grow_boxes(
+                free,
+                stack_a[mode_a[begin]],
+                stack_b[mode_b[begin]],
+                t_unwrapped[begin:end],
+                y_idx[begin:end],
+                x_idx[begin:end],
+                self.config.max_box_cells,
+            )
             points.extend(begin + junctions)
             zeros = np.zeros(len(boxes))
             corners_lo = origin + np.stack([boxes[:, 4], boxes[:, 2], boxes[:, 0], zeros, zeros], axis=1) * scale - half

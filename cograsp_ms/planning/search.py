@@ -136,8 +136,20 @@ def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_ra
                         keys, vals = _grown(keys, vals)
                     size = _push(keys, vals, size, 0.0, t * plane + iy * nx + ix)
     moves = 10 if nt > 1 else 8
-    costs = np.array([step, step, step, step, step * 1.41421356, step * 1.41421356, step * 1.41421356, step * 1.41421356,
-                      yaw_radius * yaw_step, yaw_radius * yaw_step])  # fmt: skip
+    costs = np.array(
+        [
+            step,
+            step,
+            step,
+            step,
+            step * 1.41421356,
+            step * 1.41421356,
+            step * 1.41421356,
+            step * 1.41421356,
+            yaw_radius * yaw_step,
+            yaw_radius * yaw_step,
+        ]
+    )
     while size > 0:
         d, cur, size = _pop(keys, vals, size)
         t, iy, ix = cur // plane, (cur // nx) % ny, cur % nx
@@ -188,8 +200,9 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
     size = _push(keys, vals, 0, h0, s)
     weight = greed * (1.0 + _TIE)
     diagonal = step * 1.41421356
-    costs = np.array([step, step, step, step, diagonal, diagonal, diagonal, diagonal,
-                      yaw_radius * yaw_step, yaw_radius * yaw_step, 0.0, 0.0, 0.0, 0.0])  # fmt: skip
+    costs = np.array(
+        [step, step, step, step, diagonal, diagonal, diagonal, diagonal, yaw_radius * yaw_step, yaw_radius * yaw_step, 0.0, 0.0, 0.0, 0.0]
+    )
     while size > 0:
         _, cur, size = _pop(keys, vals, size)
         if stamp[cur] == done:

@@ -51,8 +51,9 @@ def _clearance(obstacle, shapes, near: float = 0.25) -> float:
 def check_samples(scenario: Scenario, obj: np.ndarray, bases: np.ndarray, grasp_local: np.ndarray) -> Check:
     """`obj` (N, 3) object frames, `bases` (N, 2, 3) base poses, `grasp_local` (2, 2) the
     grasped handles in the object frame. Samples must be dense enough."""
-    steps = np.concatenate([np.linalg.norm(np.diff(obj[:, :2], axis=0), axis=1)]
-                           + [np.linalg.norm(np.diff(bases[:, i, :2], axis=0), axis=1) for i in range(2)])  # fmt: skip
+    steps = np.concatenate(
+        [np.linalg.norm(np.diff(obj[:, :2], axis=0), axis=1)] + [np.linalg.norm(np.diff(bases[:, i, :2], axis=0), axis=1) for i in range(2)]
+    )
     turns = np.abs(np.diff(np.concatenate([obj[:, 2:], bases[:, :, 2]], axis=1), axis=0))
     if len(obj) > 1 and (steps.max() > MAX_STEP + 1e-9 or turns.max() > MAX_TURN + 1e-9):
         return Check(False, Reason.TOO_SPARSE, 0.0, 0.0, 0.0)

@@ -1,1 +1,3 @@
 from .dingo_gen3lite import DingoGen3Lite
+
+__all__ = ["DingoGen3Lite"]

@@ -1,11 +1,8 @@
 """Clearpath Dingo-O holonomic base carrying a Kinova Gen3-lite arm and 2-finger gripper."""
 
-from copy import deepcopy
-
 import numpy as np
 import sapien
 import torch
-
 from mani_skill.agents.base_agent import BaseAgent, Keyframe
 from mani_skill.agents.controllers import (
     PDBaseVelControllerConfig,
@@ -54,7 +51,9 @@ class DingoGen3Lite(BaseAgent):
             pose=sapien.Pose(),
             # TCP 0.55 m ahead of the base centre at 0.45 m, approach forward, fingers
             # closing horizontally (IK of robot_model.solve_horizontal_grasp), gripper open
-            qpos=np.array([0, 0, 0, -0.14261, -0.39309, 1.69936, 1.29025, -0.53906, -1.32838, robot_model.GRIPPER_OPEN_TRAVEL, robot_model.GRIPPER_OPEN_TRAVEL]),  # fmt: skip
+            qpos=np.array(
+                [0, 0, 0, -0.14261, -0.39309, 1.69936, 1.29025, -0.53906, -1.32838, robot_model.GRIPPER_OPEN_TRAVEL, robot_model.GRIPPER_OPEN_TRAVEL]
+            ),
         ),
     )
 
@@ -181,9 +180,7 @@ class DingoGen3Lite(BaseAgent):
         self.tcp = self.robot.links_map["tcp"]
         self.finger1_link = self.robot.links_map["left_finger_link"]
         self.finger2_link = self.robot.links_map["right_finger_link"]
-        self.arm_joint_indices = [
-            self.robot.active_joints_map[n].active_index[0].item() for n in self.arm_joint_names
-        ]
+        self.arm_joint_indices = [self.robot.active_joints_map[n].active_index[0].item() for n in self.arm_joint_names]
 
     @property
     def tcp_pose(self) -> Pose:
@@ -215,9 +212,7 @@ class DingoGen3Lite(BaseAgent):
 
     def is_static(self, threshold: float = 0.2, base_threshold: float = 0.05):
         qvel = self.robot.get_qvel()
-        return torch.all(qvel[..., 3:-2].abs() <= threshold, dim=1) & torch.all(
-            qvel[..., :3].abs() <= base_threshold, dim=1
-        )
+        return torch.all(qvel[..., 3:-2].abs() <= threshold, dim=1) & torch.all(qvel[..., :3].abs() <= base_threshold, dim=1)
 
     def solve_ik(self, tcp_target: sapien.Pose | np.ndarray, env_idx: int = 0) -> IKResult:
         """Arm joints that put the TCP at `tcp_target` (world frame) from the current base
