@@ -264,6 +264,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_video_size(demo)
     demo.set_defaults(handler=_demo)
 
+    from cograsp_ms import results_cli
     from cograsp_ms.ce import cli as ce_cli
     from cograsp_ms.dataset import cli as dataset_cli
     from cograsp_ms.demos import cli as demos_cli
@@ -273,6 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     ce_cli.add_parsers(sub, _add_output)
     evaluation_cli.add_parsers(sub, _add_output)
     demos_cli.add_parsers(sub, _add_output)
+    results_cli.add_parsers(sub, _add_output)
 
     for command in sub.choices.values():
         command.add_argument("--json", action="store_true", help="print one JSON object as the last line")
