@@ -456,6 +456,8 @@ SMOKE_OUT = ["generate", "--split", "smoke", "--out", "{tmp}/out.h5"]
         (["train", "--data", "x.h5", "--out", "{tmp}/r", "--lr", "-1"], "cograsp train: error: --lr: expected a positive number"),
         (["train", "--data", "x.h5", "--out", "{tmp}/r", "--batch-size", "0"], "--batch-size: expected an integer >= 1, got 0"),
         (["train", "--data", "x.h5", "--out", "{tmp}/r", "--tau", "x"], "--tau: expected a finite number, got 'x'"),
+        (["train", "--data", "x.h5", "--out", "{tmp}/r", "--config", "{tmp}/none.json"], "none.json: file not found"),
+        (["train", "--data", "x.h5", "--out", "{tmp}/r", "--config", "{tmp}"], "not a readable JSON file"),
         (["nonsense"], "cograsp: COMMAND: invalid choice: 'nonsense'"),
     ],
 )

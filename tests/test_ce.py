@@ -381,6 +381,22 @@ def test_train_and_evaluate_on_a_smoke_dataset(smoke_file, tmp_path):
         evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="validation")
 
 
+def test_train_takes_its_config_from_a_file_and_flags_and_records_the_resolved_one(smoke_file, tmp_path):
+    from cograsp_ms.ce.cli import config_file
+    from cograsp_ms.cli import main
+
+    (tmp_path / "config.json").write_text(json.dumps({**TINY, "split_seed": 3, "protocol": "paper", "lr": 0.5, "alpha": 1.3}))
+    argv = ["train", "--data", str(smoke_file), "--out", str(tmp_path / "run"), "--epochs", "1", "--config", str(tmp_path / "config.json")]
+    assert main([*argv, "--lr", "0.002", "--batch-size", "3", "--json"]) == 0
+    config = json.loads((tmp_path / "run" / "run.json").read_text())["config"]
+    assert config["lr"] == 0.002 and config["batch_size"] == 3 and config["epochs"] == 1  # the flags win over the file
+    assert config["alpha"] == 1.3 and config["embed_dim"] == TINY["embed_dim"] and config["protocol"] == "paper"
+    assert config["tau"] == CEConfig().tau  # neither file nor flag: the default
+    (tmp_path / "typo.json").write_text(json.dumps({"learning_rate": 0.1}))
+    with pytest.raises(ValueError, match="typo.json: learning_rate: not a CEConfig field"):
+        config_file(str(tmp_path / "typo.json"))
+
+
 def test_pretrained_map_encoder_loads_into_torchvision_and_the_ce_model(smoke_file, tmp_path):
     from cograsp_ms.ce.config import PretrainConfig
     from cograsp_ms.ce.pretrain import pretrain

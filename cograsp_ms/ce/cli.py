@@ -21,6 +21,9 @@ def add_parsers(sub, add_output) -> None:
     )
     train.add_argument("--map-encoder-weights", default=None, help="torchvision ResNet18 state dict for the frozen encoder")
     train.add_argument("--threads", type=positive_int, default=None, help="torch threads (part of what makes a run reproducible; default 1)")
+    train.add_argument(
+        "--config", default=None, metavar="FILE.json", help="CEConfig fields as JSON (any subset, or a run.json); the flags above win over it"
+    )
     _add_config_fields(train)
     train.set_defaults(handler=_train)
 
@@ -82,6 +85,45 @@ def _config_overrides(args) -> dict:
     return _overrides(args, [f.name for f in fields(CEConfig)])
 
 
+def config_file(path: str) -> dict:
+    """CEConfig fields from a JSON file: an object of fields (any subset) or a run.json
+    (its "config"); unknown fields are refused naming the file."""
+    import json
+    from dataclasses import fields
+    from pathlib import Path
+
+    from cograsp_ms.ce.config import CEConfig, ConfigError
+
+    try:
+        data = json.loads(Path(path).read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"--config {path}: file not found") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ConfigError(f"--config {path}: not a readable JSON file ({err})") from None
+    if isinstance(data, dict) and isinstance(data.get("config"), dict):
+        data = data["config"]
+    if not isinstance(data, dict):
+        raise ConfigError(f"--config {path}: expected a JSON object of CEConfig fields, got {type(data).__name__}")
+    names = {f.name for f in fields(CEConfig)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise ConfigError(f"--config {path}: {unknown[0]}: not a CEConfig field")
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in data.items()}
+
+
+def _from_file(base, path: str):
+    """`base` with the fields of a --config file, a refusal naming the file."""
+    from cograsp_ms.ce.config import ConfigError
+
+    try:
+        return replace(base, **config_file(path))
+    except ConfigError as err:
+        message = str(err)
+        raise ConfigError(message if message.startswith("--config") else f"--config {path}: {message}") from None
+    except TypeError as err:
+        raise ConfigError(f"--config {path}: {err}") from None
+
+
 def _checked_config(base, overrides: dict):
     """`base` with `overrides`, its refusal naming the flag (--batch-size) not the field."""
     from cograsp_ms.ce.config import ConfigError
@@ -114,7 +156,8 @@ def _train(args) -> dict:
     from cograsp_ms.ce.config import CEConfig
     from cograsp_ms.ce.train import EpochBars, train
 
-    config = _checked_config(CEConfig(), _config_overrides(args))
+    base = CEConfig() if args.config is None else _from_file(CEConfig(), args.config)
+    config = _checked_config(base, _config_overrides(args))
     with terminal_progress(args.json, lambda: EpochBars(config.epochs)) as bars:
         summary = train(args.data, args.out, config, progress=bars)
     if not args.json:
