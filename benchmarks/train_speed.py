@@ -21,14 +21,14 @@ import numpy as np
 import torch
 
 from cograsp_ms.ce.config import CEConfig
-from cograsp_ms.ce.data import with_prepared
+from cograsp_ms.ce.data import TrainingScenario, training_scenario
 from cograsp_ms.ce.train import fit
 from cograsp_ms.provenance import provenance
 
 TRAIN_SCENARIOS = 403
 
 
-def scenario(m: int, seed: int) -> dict:
+def scenario(m: int, seed: int) -> TrainingScenario:
     rng = np.random.default_rng(seed)
     angle = np.linspace(-np.pi, np.pi, 8, endpoint=False)
     V = 0.4 * np.stack([np.cos(angle), 0.3 * np.sin(angle)], 1)
@@ -39,15 +39,8 @@ def scenario(m: int, seed: int) -> dict:
     S = np.triu(rng.random((m, m)) < 0.26, 1)
     S = (S | S.T) & (handle[:, None] != handle[None, :])
     image = torch.from_numpy(rng.integers(0, 256, (3, 224, 224), dtype=np.uint8))
-    return with_prepared(
-        {
-            "map": image,
-            "V": torch.tensor(V, dtype=torch.float32),
-            "G": torch.tensor(G, dtype=torch.float32),
-            "handle": torch.from_numpy(handle),
-            "S": torch.from_numpy(S),
-        }
-    )
+    V, G = torch.tensor(V, dtype=torch.float32), torch.tensor(G, dtype=torch.float32)
+    return training_scenario(seed, image, V, G, torch.from_numpy(handle), torch.from_numpy(S))
 
 
 def main():
@@ -58,7 +51,7 @@ def main():
     args = parser.parse_args()
     train = [scenario(args.m, seed) for seed in range(args.scenarios)]
     val = [scenario(args.m, 10_000 + seed) for seed in range(max(1, args.scenarios // 4))]
-    steps = sum(-(-int(s["prepared"]["S"].any(1).sum()) // CEConfig.batch_size) for s in train)
+    steps = sum(-(-int(s.canonical.S.any(1).sum()) // CEConfig.batch_size) for s in train)
     with tempfile.TemporaryDirectory() as out:
         start = time.perf_counter()
         summary = fit(train, val, out, CEConfig(epochs=args.epochs), "0" * 64)

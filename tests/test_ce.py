@@ -13,7 +13,7 @@ import torchvision
 
 from cograsp_ms.ce.checkpoint import CheckpointError, load_model, read_checkpoint
 from cograsp_ms.ce.config import CEConfig, ConfigError
-from cograsp_ms.ce.data import with_prepared
+from cograsp_ms.ce.data import TrainingScenario, training_scenario
 from cograsp_ms.ce.evaluate import evaluate_model
 from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
 from cograsp_ms.ce.metrics import auc_roc, best_f1_threshold, classification, random_topk
@@ -37,7 +37,7 @@ TINY = dict(
 SHA = "0" * 64
 
 
-def random_scenario(m: int, seed: int, handles: int = 5) -> dict:
+def random_scenario(m: int, seed: int, handles: int = 5) -> TrainingScenario:
     """Candidates scattered around an object, S random and symmetric."""
     rng = np.random.default_rng(seed)
     handle = torch.from_numpy(rng.integers(0, handles, m))
@@ -47,16 +47,12 @@ def random_scenario(m: int, seed: int, handles: int = 5) -> dict:
     G = np.concatenate([base, grasp, np.cos(angle)[:, None], np.sin(angle)[:, None]], 1)
     S = rng.random((m, m)) < 0.2
     S = (S | S.T) & (handle[:, None] != handle[None, :]).numpy()
-    return {
-        "map": torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed)),
-        "V": torch.tensor([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]]),
-        "G": torch.tensor(G, dtype=torch.float32),
-        "handle": handle,
-        "S": torch.from_numpy(S),
-    }
+    image = torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed))
+    V = torch.tensor([[-0.2, -0.2], [0.2, -0.2], [0.2, 0.2], [-0.2, 0.2]])
+    return training_scenario(seed, image, V, torch.tensor(G, dtype=torch.float32), handle, torch.from_numpy(S))
 
 
-def toy_scenario(seed: int, m: int = 12) -> tuple[dict, tuple[int, int]]:
+def toy_scenario(seed: int, m: int = 12) -> tuple[TrainingScenario, tuple[int, int]]:
     """Separable: a square object with a handle per corner, candidates facing away from
     it, and exactly one feasible pair, the two candidates whose base yaw is 0."""
     rng = np.random.default_rng(seed)
@@ -70,14 +66,9 @@ def toy_scenario(seed: int, m: int = 12) -> tuple[dict, tuple[int, int]]:
     G = np.concatenate([base, corners[handle], np.cos(yaw)[:, None], np.sin(yaw)[:, None]], 1)
     S = np.zeros((m, m), bool)
     S[pair], S[pair[::-1]] = True, True
-    scenario = {
-        "map": torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed)),
-        "V": torch.tensor(corners, dtype=torch.float32),
-        "G": torch.tensor(G, dtype=torch.float32),
-        "handle": torch.from_numpy(handle),
-        "S": torch.from_numpy(S),
-    }
-    return with_prepared(scenario), pair
+    image = torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed))
+    V, G = torch.tensor(corners, dtype=torch.float32), torch.tensor(G, dtype=torch.float32)
+    return training_scenario(seed, image, V, G, torch.from_numpy(handle), torch.from_numpy(S)), pair
 
 
 @pytest.fixture(scope="module", autouse=True)
@@ -114,7 +105,7 @@ def test_config_round_trip_is_strict():
 # ---------------------------------------------------------------- objective
 def test_contexts_hold_every_partner_and_uniform_negatives():
     s = random_scenario(40, seed=1)
-    S, handle = s["S"].numpy(), s["handle"].numpy()
+    S, handle = s.S.numpy(), s.handle.numpy()
     K = context_size(S, 1.1)
     assert K == int(np.ceil(1.1 * S.sum(1).max() - 1e-9))
     ten = np.zeros((12, 12), bool)
@@ -147,7 +138,7 @@ def test_loss_is_the_papers_weighted_objective():
 # ---------------------------------------------------------------- metrics
 def test_random_baseline_is_the_exact_expectation():
     s = random_scenario(9, seed=2, handles=3)
-    S, handle = s["S"].numpy(), s["handle"].numpy()
+    S, handle = s.S.numpy(), s.handle.numpy()
     pairs = [(i, j) for i, j in itertools.combinations(range(9), 2) if handle[i] != handle[j]]
     for k in (1, 3, 5):
         draws = list(itertools.combinations(pairs, k))
@@ -180,8 +171,8 @@ def test_ranked_pairs_are_distinct_oriented_and_skip_same_handle():
 def test_affinity_shapes(m):
     model = CEModel(CEConfig(**TINY)).eval()
     s = random_scenario(m, seed=m, handles=min(m, 5))
-    A = model.affinity(s["map"], s["V"], s["G"], s["handle"])
-    same = s["handle"][:, None] == s["handle"][None, :]
+    A = model.affinity(s.map, s.V, s.G, s.handle)
+    same = s.handle[:, None] == s.handle[None, :]
     assert A.shape == (m, m) and torch.isneginf(A[same]).all() and torch.isfinite(A[~same]).all()
     assert (A[~same].abs() <= 1 + 1e-5).all()  # unit embeddings
 
@@ -191,8 +182,8 @@ def test_permuting_candidates_permutes_the_affinity():
     model = CEModel(CEConfig(map_size=64)).eval()  # the real widths
     s = random_scenario(60, seed=4)
     perm = torch.from_numpy(np.random.default_rng(5).permutation(60))
-    A = model.affinity(s["map"], s["V"], s["G"], s["handle"])
-    B = model.affinity(s["map"], s["V"], s["G"][perm], s["handle"][perm])
+    A = model.affinity(s.map, s.V, s.G, s.handle)
+    B = model.affinity(s.map, s.V, s.G[perm], s.handle[perm])
     expected = A[perm][:, perm]
     finite = torch.isfinite(expected)
     assert torch.equal(torch.isfinite(B), finite) and torch.allclose(B[finite], expected[finite], atol=1e-6)
@@ -288,7 +279,7 @@ def test_trained_model_ranks_the_positive_pair_first(toy_run):
     model, checkpoint = load_model(out / "model.pt")
     assert 0 < checkpoint["threshold"] < 1
     held_out = [toy_scenario(s) for s in range(200, 220)]
-    first = [tuple(sorted(rank(model, s["map"], s["V"], s["G"], s["handle"], k=1)[0])) for s, _ in held_out]
+    first = [tuple(sorted(rank(model, s.map, s.V, s.G, s.handle, k=1)[0])) for s, _ in held_out]
     assert np.mean([f == pair for f, (_, pair) in zip(first, held_out)]) >= 0.9
 
 

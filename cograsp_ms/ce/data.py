@@ -1,12 +1,14 @@
 """Scenarios of a dataset file, held in memory the way training and evaluation read them.
 
-A scenario is a dict as `ScenarioDataset` gives it (map, V, G, handle, S), with the map
-kept as uint8 (the file's own values: a quarter of the float memory) and `prepared`
-holding what the model reads in canonical order (inputs.py), computed once per scenario.
+A `TrainingScenario` is what `ScenarioDataset` gives (map, V, G, handle, S, the index in
+the file), with the map kept as uint8 (the file's own values: a quarter of the float
+memory) and `canonical` holding what the model reads in canonical order (inputs.py),
+computed once per scenario. Per-scenario caches (frozen map features) key on `index`.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -36,22 +38,45 @@ def split_indices(path: str | Path, config) -> tuple[list, dict]:
     return identities, {**parts, "all": list(range(len(identities)))}
 
 
-def load_scenarios(path: str | Path, indices) -> list[dict]:
+@dataclass(frozen=True, eq=False)
+class Canonical:
+    """A scenario's model inputs in canonical candidate order (inputs.prepare): vertex and
+    candidate features, and S and the handles as numpy, where the context sampler reads them."""
+
+    vf: torch.Tensor
+    gf: torch.Tensor
+    S: np.ndarray
+    handle: np.ndarray
+
+
+@dataclass(frozen=True, eq=False)
+class TrainingScenario:
+    """One scenario of a dataset file as training and metrics read it (file order), with
+    its `canonical` inputs; `index` is its position in the file."""
+
+    index: int
+    map: torch.Tensor
+    """(3, H, W) uint8, or float in [0, 1]."""
+    V: torch.Tensor
+    G: torch.Tensor
+    handle: torch.Tensor
+    S: torch.Tensor
+    canonical: Canonical
+
+
+def load_scenarios(path: str | Path, indices) -> list[TrainingScenario]:
     dataset = ScenarioDataset(path, indices)
     out = []
     for k in range(len(dataset)):
         item = dataset[k]
-        item["map"] = (item["map"] * 255).round().to(torch.uint8)
-        del item["reason"]
-        out.append(with_prepared(item))
+        image = (item["map"] * 255).round().to(torch.uint8)
+        out.append(training_scenario(item["index"], image, item["V"], item["G"], item["handle"], item["S"]))
     return out
 
 
-def with_prepared(scenario: dict) -> dict:
-    """The scenario with `prepared`: vertex features, candidate features, S and handles in
-    canonical order, as numpy where the sampler reads them."""
-    vf, gf, order = prepare(scenario["V"], scenario["G"], scenario["handle"])
+def training_scenario(index: int, image, V, G, handle, S) -> TrainingScenario:
+    """The scenario with its canonical inputs computed."""
+    vf, gf, order = prepare(V, G, handle)
     order = order.numpy()
-    S = np.asarray(scenario["S"], dtype=bool)[order][:, order]
-    handle = np.asarray(scenario["handle"])[order]
-    return {**scenario, "prepared": {"vf": vf, "gf": gf, "S": S, "handle": handle}}
+    canonical = Canonical(vf, gf, np.asarray(S, dtype=bool)[order][:, order], np.asarray(handle)[order])
+    return TrainingScenario(index, image, V, G, handle, S, canonical)

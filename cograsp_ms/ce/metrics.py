@@ -143,12 +143,12 @@ def scenario_metrics(model, scenarios, threshold: float | None = None) -> tuple[
     tau = model.config.tau
     hits, chance, probabilities, labels, scored = {k: [] for k in KS}, {k: [] for k in KS}, [], [], []
     shown = None
-    for index, s in enumerate(scenarios):
-        S, handle = np.asarray(s["S"], dtype=bool), np.asarray(s["handle"])
-        A = model.affinity(s["map"], s["V"], s["G"], s["handle"]).double().numpy()
+    for s in scenarios:
+        S, handle = np.asarray(s.S, dtype=bool), np.asarray(s.handle)
+        A = model.affinity(s.map, s.V, s.G, s.handle).double().numpy()
         scored.append((A, S))
         if shown is None or S.sum() > shown["S"].sum():
-            shown = {"A": A, "S": S, "index": int(s.get("index", index))}
+            shown = {"A": A, "S": S, "index": s.index}
         p, y = pair_probabilities(A, S, tau)
         probabilities.append(p)
         labels.append(y)

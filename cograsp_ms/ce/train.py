@@ -33,7 +33,7 @@ import torch
 
 from cograsp_ms.ce.checkpoint import CheckpointError, read_checkpoint, save_checkpoint
 from cograsp_ms.ce.config import CEConfig
-from cograsp_ms.ce.data import dataset_sha256, load_scenarios, split_indices
+from cograsp_ms.ce.data import TrainingScenario, dataset_sha256, load_scenarios, split_indices
 from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
 from cograsp_ms.ce.metrics import scenario_metrics
 from cograsp_ms.ce.networks import CEModel
@@ -65,15 +65,15 @@ def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfi
 
 
 def fit(
-    train_scenarios: list[dict],
-    val_scenarios: list[dict],
+    train_scenarios: list[TrainingScenario],
+    val_scenarios: list[TrainingScenario],
     out_dir: str | Path,
     config: CEConfig,
     data_sha256: str,
     progress=None,
     info: dict | None = None,
 ) -> dict:
-    """Train on prepared scenarios (data.with_prepared); `progress(epoch, done, total)` is
+    """Train on scenarios with their canonical inputs (data.training_scenario); `progress(epoch, done, total)` is
     called after every batch. Resumes from out_dir/last.pt when it holds this run."""
     threads = torch.get_num_threads()
     torch.set_num_threads(config.threads)
@@ -121,33 +121,36 @@ class _Run:
     def _cached_features(self) -> dict[int, torch.Tensor]:
         if not self.model.frozen:
             return {}
+        scenarios = self.train_set + self.val_set
+        if len({s.index for s in scenarios}) < len(scenarios):
+            raise ValueError("training and validation scenarios must have distinct indices (the map-feature cache keys on them)")
         with torch.no_grad():
-            return {id(s): self.model.map_features(s["map"]) for s in self.train_set + self.val_set}
+            return {s.index: self.model.map_features(s.map) for s in scenarios}
 
-    def _map_features(self, scenario: dict) -> torch.Tensor:
-        return self.features[id(scenario)] if self.model.frozen else self.model.map_features(scenario["map"])
+    def _map_features(self, scenario: TrainingScenario) -> torch.Tensor:
+        return self.features[scenario.index] if self.model.frozen else self.model.map_features(scenario.map)
 
-    def _plan(self, scenarios: list[dict], rng: np.random.Generator | None) -> list[tuple[dict, np.ndarray]]:
+    def _plan(self, scenarios: list[TrainingScenario], rng: np.random.Generator | None) -> list[tuple[TrainingScenario, np.ndarray]]:
         """(scenario, centres) batches; shuffled when `rng` is given."""
         order = rng.permutation(len(scenarios)) if rng is not None else range(len(scenarios))
         batches = []
         for k in order:
-            centres = np.flatnonzero(scenarios[k]["prepared"]["S"].any(1))
+            centres = np.flatnonzero(scenarios[k].canonical.S.any(1))
             if rng is not None:
                 rng.shuffle(centres)
             size = self.config.batch_size
             batches += [(scenarios[k], centres[b : b + size]) for b in range(0, len(centres), size)]
         return batches
 
-    def _loss(self, scenario: dict, centres: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
-        p, c = scenario["prepared"], self.config
-        index, positive, lengths = sample_contexts(p["S"], p["handle"], centres, context_size(p["S"], c.alpha), rng)
+    def _loss(self, scenario: TrainingScenario, centres: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
+        p, c = scenario.canonical, self.config
+        index, positive, lengths = sample_contexts(p.S, p.handle, centres, context_size(p.S, c.alpha), rng)
         features = self._map_features(scenario)
         if c.context_set == "all":
-            e_centre, e_context = self.model.embeddings(features, p["vf"], p["gf"], torch.arange(p["gf"].shape[1])[None])
+            e_centre, e_context = self.model.embeddings(features, p.vf, p.gf, torch.arange(p.gf.shape[1])[None])
             e_context = e_context[0][index]
         else:
-            e_centre, e_context = self.model.embeddings(features, p["vf"], p["gf"], index, lengths)
+            e_centre, e_context = self.model.embeddings(features, p.vf, p.gf, index, lengths)
         e_centre = e_centre[torch.from_numpy(centres)]
         return negative_sampling_loss((e_context * e_centre[:, None]).sum(-1), positive, lengths, c.tau)
 
@@ -180,7 +183,7 @@ class _Run:
     def run(self, progress) -> dict:
         start = time.perf_counter()
         for name, scenarios in (("training", self.train_set), ("validation", self.val_set)):
-            if not any(s["prepared"]["S"].any() for s in scenarios):
+            if not any(s.canonical.S.any() for s in scenarios):
                 purpose = "learn" if name == "training" else "select the checkpoint"
                 data = self.info.get("data", "the data")
                 raise InputError(f"{data}: the {name} split has no scenario with a feasible pair: nothing to {purpose} from")
