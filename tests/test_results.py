@@ -16,7 +16,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def test_the_readme_table_and_the_results_page_are_what_the_records_give():
-    results.render(check=True, folder=ROOT / "docs/results", page_path=ROOT / "docs/RESULTS.md", readme_path=ROOT / "README.md")
+    results.render(
+        check=True, folder=ROOT / "docs/results", page_path=ROOT / "docs/RESULTS.md", readme_path=ROOT / "README.md", models=ROOT / "assets/models"
+    )
 
 
 def _offline(hits: dict, n: int, with_feasible: int) -> dict:
@@ -57,11 +59,12 @@ def _records(tmp_path: Path) -> Path:
 
 def test_the_table_shows_each_rate_over_all_scenarios_with_its_wilson_interval_beside_the_paper(tmp_path):
     folder = _records(tmp_path)
-    readme = tmp_path / "README.md"
+    readme, models = tmp_path / "README.md", tmp_path / "models"
+    models.mkdir()
     readme.write_text(f"# X\n\n{results.RESULTS_BEGIN}\nold, typed by hand\n{results.RESULTS_END}\n\nmore\n")
     with pytest.raises(results.ResultError, match="differ from"):
-        results.render(check=True, folder=folder, page_path=tmp_path / "RESULTS.md", readme_path=readme)
-    results.render(folder=folder, page_path=tmp_path / "RESULTS.md", readme_path=readme)
+        results.render(check=True, folder=folder, page_path=tmp_path / "RESULTS.md", readme_path=readme, models=models)
+    results.render(folder=folder, page_path=tmp_path / "RESULTS.md", readme_path=readme, models=models)
     text = readme.read_text()
     lo, hi = rate(162, 180)["ci95"]
     row = next(line for line in text.splitlines() if line.startswith("| Offline, novel objects"))
@@ -70,7 +73,7 @@ def test_the_table_shows_each_rate_over_all_scenarios_with_its_wilson_interval_b
     assert "old, typed by hand" not in text and text.endswith("more\n")
     page = (tmp_path / "RESULTS.md").read_text()
     assert "`cograsp evaluate-model --json`" in page and "162 of 167" in page and "162 of 180" in page
-    results.render(check=True, folder=folder, page_path=tmp_path / "RESULTS.md", readme_path=readme)
+    results.render(check=True, folder=folder, page_path=tmp_path / "RESULTS.md", readme_path=readme, models=models)
 
 
 def test_a_record_names_a_paper_table_that_exists(tmp_path):
