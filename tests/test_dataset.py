@@ -84,14 +84,18 @@ def test_one_hash_for_pool_and_ray_with_one_and_two_workers(tmp_path):
     """On the first two smoke scenarios (the two-worker pool's hash on all four is checked
     by the interruption tests, against the module's file)."""
     split = load_split("smoke")
-    hashes = {}
+    summaries = {}
     for name, options in {
         "pool1": GenerateOptions(workers=1, limit=2),
         "ray1": GenerateOptions(workers=1, use_ray=True, limit=2),
         "ray2": GenerateOptions(workers=2, use_ray=True, limit=2),
     }.items():
-        hashes[name] = generate(split, tmp_path / f"{name}.h5", options)["content_sha256"]
+        summaries[name] = generate(split, tmp_path / f"{name}.h5", options)
+    hashes = {name: summary["content_sha256"] for name, summary in summaries.items()}
     assert len(set(hashes.values())) == 1, hashes
+    # each labelling process's peak resident memory, as the process measured it
+    assert summaries["pool1"]["label_workers"] == 1 and 50 * 2**20 < summaries["pool1"]["label_worker_peak_rss_bytes"][0] < 2**34
+    assert 1 <= summaries["ray2"]["label_workers"] <= 2
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pool1.h5", "ray1.h5", "ray2.h5"]
 
 

@@ -60,6 +60,8 @@ def _generate(args) -> dict:
             f"{args.out}: {summary['scenarios']} scenarios, {summary['feasible']} of {summary['pairs']} ordered pairs feasible, "
             f"{summary['seconds']:.0f} s; content_sha256 {summary['content_sha256'][:16]}"
         )
+        if summary.get("label_worker_peak_rss_bytes"):
+            print(f"largest labelling worker: {summary['label_worker_peak_rss_bytes'][0] / 2**30:.2f} GiB resident at its peak")
     return summary
 
 

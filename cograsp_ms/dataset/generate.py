@@ -69,8 +69,7 @@ def generate(split: Split, out: str | Path, options: GenerateOptions, progress=N
         progress.reset(total=len(entries))
         progress.update(len(done))
     jobs = {i: e for i, e in enumerate(entries) if i not in done}
-    if jobs:
-        _run(jobs, journal, options, progress)
+    peaks = _run(jobs, journal, options, progress) if jobs else {}
     attrs = {
         **ident,
         **{k: v for k, v in code_info().items() if k != "version"},
@@ -83,7 +82,8 @@ def generate(split: Split, out: str | Path, options: GenerateOptions, progress=N
     }
     digest = store.assemble(journal, len(entries), attrs)
     journal.remove()
-    return {**summarize(out), "content_sha256": digest, "seconds": time.perf_counter() - start, "out": str(out)}
+    summary = {**summarize(out), "content_sha256": digest, "seconds": time.perf_counter() - start, "out": str(out)}
+    return summary | {"label_workers": len(peaks), "label_worker_peak_rss_bytes": sorted(peaks.values(), reverse=True)}
 
 
 def _existing(out: Path, ident: dict, start: float) -> dict:
@@ -95,13 +95,18 @@ def _existing(out: Path, ident: dict, start: float) -> dict:
     return {**summarize(out), "content_sha256": attrs["content_sha256"], "seconds": time.perf_counter() - start, "out": str(out)}
 
 
-def _run(jobs: dict, journal: store.Journal, options: GenerateOptions, progress) -> None:
+def _run(jobs: dict, journal: store.Journal, options: GenerateOptions, progress) -> dict[int, int]:
+    """Label and render the jobs into the journal; the peak resident memory of each labelling
+    worker process (by process id) as this run saw it."""
     from cograsp_ms.dataset.runners import ProcessPool, RayCluster
 
     backend = RayCluster(options.workers, options.ray_address) if options.use_ray else ProcessPool(options.workers)
     halves: dict[int, dict] = {}
+    peaks: dict[int, int] = {}
     try:
         for index, kind, payload in backend.results(jobs, options.config, options.map_size, options.seed):
+            if kind == "label":
+                peaks[payload["worker"]] = max(peaks.get(payload["worker"], 0), payload["peak_rss_bytes"])
             half = halves.setdefault(index, {})
             half[kind] = payload
             if len(half) == 2:
@@ -112,6 +117,7 @@ def _run(jobs: dict, journal: store.Journal, options: GenerateOptions, progress)
                     progress.update(1)
     finally:
         backend.close()
+    return peaks
 
 
 def _record(entry, labels: dict, image: np.ndarray, render_seconds: float) -> tuple[dict, dict]:

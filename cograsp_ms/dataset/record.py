@@ -13,6 +13,8 @@ scenario's `map_extent`: positions are in [-1, 1] in the same frame the map imag
 
 from __future__ import annotations
 
+import os
+import resource
 import time
 
 import numpy as np
@@ -59,7 +61,14 @@ def label_record(entry: SplitScenario, config: PlannerConfig) -> dict:
         "reason": labels.codes,
         "candidate_seconds": candidate_seconds,
         "label_seconds": labels.seconds,
+        "worker": os.getpid(),
+        "peak_rss_bytes": peak_rss_bytes(),
     }
+
+
+def peak_rss_bytes() -> int:
+    """This process's peak resident memory so far (Linux reports ru_maxrss in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
 
 
 class MapRenderer:
