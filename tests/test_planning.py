@@ -389,3 +389,23 @@ def test_compiled_bezier_points_are_the_bernstein_form_bit_for_bit():
             textbook[n] = [b[0] * c[0][d] + b[1] * c[1][d] + b[2] * c[2][d] + b[3] * c[3][d] for d in range(5)]
         assert np.array_equal(BezierPath(control)(s), textbook)
         assert BezierPath(control)(s.reshape(-1, 1)).shape == (len(s), 1, 5)
+
+
+def test_a_scenarios_planners_are_freed_as_soon_as_the_last_reference_goes():
+    """No reference cycle between a planner and its fallback planners: their masks and search
+    arrays (gigabytes on a fallback lattice) must not wait for the garbage collector."""
+    import gc
+    import weakref
+
+    scenario = Scenario.load("lab", "lab_bar", 0, 0)
+    gc.disable()
+    try:
+        oracle = FeasibilityOracle(scenario)
+        planner = oracle.planner
+        planners = [planner, planner.fine, planner.fine_start, planner.fine.fine_start]
+        assert planner.single_feasible(0) in (True, False)  # masks, heuristics and a search made
+        refs = [weakref.ref(p) for p in planners]
+        del oracle, planner, planners
+        assert [r() for r in refs] == [None] * len(refs)
+    finally:
+        gc.enable()

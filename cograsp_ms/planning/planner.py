@@ -60,6 +60,7 @@ lattice twice as fine everywhere (`fine`).
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, replace
 from functools import cached_property
 
@@ -160,10 +161,12 @@ class TransportPlanner:
         window: tuple[slice, slice] | None = None,
     ):
         self.scenario, self.candidates, self.config = scenario, candidates, config
-        self.parent, self.window = parent, window
+        self.parent, self.window = (None if parent is None else weakref.proxy(parent)), window
         """A fallback planner (`fine`, `fine_start`) knows the planner it stands in for; with
         a `window` (planar slices of cells) its masks are its own only there and carried
-        over from the parent's elsewhere."""
+        over from the parent's elsewhere. The parent holds it (`fine`, `fine_start`) and it holds
+        the parent by a weak reference: a cycle would keep a scenario's masks and search arrays
+        (gigabytes on a fallback lattice) alive until the collector's next full pass."""
         self.lattice = Lattice.covering(scenario.scene.bounds, config.planar_cells, config.cell_budget, config.refine)
         self.start = np.array(scenario.start_pose, dtype=float)
         self.offsets = [relative_pose(self.start, c.base_pose) for c in candidates]
