@@ -92,3 +92,11 @@ def video_size(text: str) -> tuple[int, int]:
         return parse_size(text)
     except ValueError as err:
         raise argparse.ArgumentTypeError(str(err)) from None
+
+
+def add_ray_argument(parser: argparse.ArgumentParser) -> None:
+    """`--ray [ADDRESS]`: a local Ray instance ("local"), or the running cluster at ADDRESS
+    (ray_jobs.address_of checks that it answers before any work)."""
+    parser.add_argument(
+        "--ray", nargs="?", const="local", default=None, metavar="ADDRESS", help="run on Ray: a local instance, or join the cluster at HOST:PORT"
+    )

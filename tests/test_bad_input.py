@@ -433,6 +433,8 @@ SMOKE_OUT = ["generate", "--split", "smoke", "--out", "{tmp}/out.h5"]
         (SMOKE_OUT + ["--map-size", "100000"], "--map-size: expected a map size of at most 2048"),
         (SMOKE_OUT + ["--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster answers there"),
         (SMOKE_OUT + ["--ray", "headnode"], "--ray headnode: expected HOST:PORT"),
+        (["evaluate", "--split", "smoke", "--out", "{tmp}/e", "--ray", "127.0.0.1:1"], "--ray 127.0.0.1:1: no Ray cluster answers there"),
+        (["demos", "--split", "smoke", "--out", "{tmp}/d", "--ray", "headnode"], "--ray headnode: expected HOST:PORT"),
         (["generate", "--split", "smoke"], "the following arguments are required: --out"),
         (["evaluate", "--split", "smoke", "--k", "0"], "--k: expected a positive integer, got '0'"),
         (["evaluate", "--split", "smoke", "--seed", "1e3"], "--seed: expected an integer, got '1e3'"),

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-from cograsp_ms.cli_args import bounded_int, positive_int, seed
+from cograsp_ms.cli_args import add_ray_argument, bounded_int, positive_int, seed
 from cograsp_ms.progress import terminal_progress
 
 MAP_SIZE_MAX = 2048
@@ -17,9 +17,7 @@ def add_parsers(sub, add_output) -> None:
     generate.add_argument("--split", required=True, help="shipped split name (train, generalization, lab, smoke) or a split .json")
     add_output(generate, "--out", required=True, help="HDF5 file to write; a run killed before the end resumes with the same command")
     generate.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="labelling processes (default: the core count)")
-    generate.add_argument(
-        "--ray", nargs="?", const="local", default=None, metavar="ADDRESS", help="run on Ray: a local instance, or join the cluster at ADDRESS"
-    )
+    add_ray_argument(generate)
     generate.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
     generate.add_argument("--seed", type=seed, default=0, help="seed of the map renders (default 0)")
     generate.add_argument(
@@ -40,14 +38,12 @@ def _generate(args) -> dict:
     from cograsp_ms.dataset.splits import load_split
 
     split = load_split(args.split)
-    if args.ray not in (None, "local"):
-        from cograsp_ms.dataset.runners import check_ray_address
+    from cograsp_ms.ray_jobs import address_of
 
-        check_ray_address(args.ray)
     options = GenerateOptions(
         workers=args.workers,
         use_ray=args.ray is not None,
-        ray_address=None if args.ray in (None, "local") else args.ray,
+        ray_address=address_of(args.ray),
         limit=args.limit,
         seed=args.seed,
         map_size=args.map_size,

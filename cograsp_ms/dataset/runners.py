@@ -10,11 +10,9 @@ renderer keeps up with many labellers.
 
 from __future__ import annotations
 
-import socket
-
 from cograsp_ms import worker_pool
 from cograsp_ms.dataset.record import MapRenderer, label_record
-from cograsp_ms.specs import SpecError
+from cograsp_ms.ray_jobs import TASK_RETRIES, RaySession, finished
 
 _renderer: MapRenderer | None = None
 
@@ -57,57 +55,26 @@ class _RenderActor:
         return self.renderer.render(entry, seed)
 
 
-RAY_PROBE_S = 5.0
-
-
-def check_ray_address(address: str, flag: str = "--ray") -> None:
-    """A SpecError unless something accepts connections at HOST:PORT within RAY_PROBE_S
-    (ray.init itself waits on an address that does not answer, printing warnings)."""
-    if address == "auto":  # Ray's own lookup (RAY_ADDRESS, or the cluster started on this machine)
-        return
-    host, _, port = address.rpartition(":")
-    if not host or not port.isdigit() or not 0 < int(port) < 65536:
-        raise SpecError(f"{flag} {address}: expected HOST:PORT of a running Ray cluster's head (e.g. 10.0.0.5:6379)")
-    try:
-        socket.create_connection((host, int(port)), timeout=RAY_PROBE_S).close()
-    except OSError as err:
-        raise SpecError(
-            f"{flag} {address}: no Ray cluster answers there ({err.strerror or type(err).__name__}); "
-            "start one with `ray start --head --port PORT`, or pass --ray alone for a local instance"
-        ) from None
-
-
 class RayCluster:
-    """Ray: a local instance (`address=None`, `workers` CPUs) or a running cluster."""
+    """Ray (ray_jobs.py): a local instance (`address=None`, `workers` CPUs) or a running
+    cluster; label tasks run again if their worker dies, and so does the rendering actor."""
 
     name = "ray"
 
     def __init__(self, workers: int, address: str | None):
-        import ray
-
-        self.ray, self.started = ray, not ray.is_initialized()
-        if self.started:
-            local = dict(num_cpus=workers, include_dashboard=False) if address is None else {}
-            ray.init(address=address, log_to_driver=False, logging_level="ERROR", **local)
+        self.session = RaySession(workers, address)
 
     def close(self) -> None:
-        if self.started:
-            self.ray.shutdown()
+        self.session.close()
 
     def results(self, jobs: dict, config, map_size: int, seed: int):
-        ray = self.ray
-        label = ray.remote(num_cpus=1)(label_record)
-        actor = ray.remote(num_cpus=0)(_RenderActor).remote(map_size)
+        ray = self.session.ray
+        label = self.session.task(label_record)
+        actor = ray.remote(num_cpus=0, max_restarts=TASK_RETRIES, max_task_retries=TASK_RETRIES)(_RenderActor).remote(map_size)
         pending = {label.remote(entry, config): (i, "label") for i, entry in jobs.items()}
         pending.update({actor.render.remote(entry, seed): (i, "map") for i, entry in jobs.items()})
         try:
-            while pending:
-                done, _ = ray.wait(list(pending), num_returns=1)
-                for ref in done:
-                    index, kind = pending.pop(ref)
-                    yield index, kind, ray.get(ref)
+            for (index, kind), payload in finished(ray, pending, cancellable=lambda key: key[1] == "label"):
+                yield index, kind, payload
         finally:
-            for ref, (_, kind) in pending.items():
-                if kind == "label":
-                    ray.cancel(ref, force=True)
             ray.kill(actor)

@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from cograsp_ms.cli_args import positive_int, seed
+from cograsp_ms.cli_args import add_ray_argument, positive_int, seed
 from cograsp_ms.progress import terminal_progress
 
 MODES = ("state", "state_dict", "none", "sensor_data", "pointcloud", "rgbd")
@@ -39,6 +39,7 @@ def add_parsers(sub, add_output) -> None:
     demos.add_argument("--map-size", type=positive_int, default=224, help="side of the map camera image in pixels (default 224)")
     demos.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
     demos.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1, help="recording processes (default: the core count)")
+    add_ray_argument(demos)
     demos.add_argument("--seed", type=seed, default=0, help="seeds the pair order and the episodes' reset seeds")
     demos.add_argument("--keep-failed", action="store_true", help="also write failed episodes (failed.h5/.json, each with its reason)")
     demos.add_argument("--overwrite", action="store_true", help="replace files or an unfinished run of other settings at --out")
@@ -60,6 +61,7 @@ def _demos(args) -> dict:
     from cograsp_ms.dataset.splits import load_split
     from cograsp_ms.demos.collect import DemoOptions, collect
     from cograsp_ms.policies.pair_policies import load_policy
+    from cograsp_ms.ray_jobs import address_of
 
     split = load_split(args.split)
     load_policy(args.policy, args.model)  # a bad spec or checkpoint fails here, before any work
@@ -74,6 +76,8 @@ def _demos(args) -> dict:
         workers=args.workers,
         keep_failed=args.keep_failed,
         overwrite=args.overwrite,
+        use_ray=args.ray is not None,
+        ray_address=address_of(args.ray),
     )
     with terminal_progress(args.json, lambda: _bar(f"demos {split.name}")) as bar:
         summary = collect(split, args.out, options, progress=bar)

@@ -51,6 +51,11 @@ class DemoOptions:
     workers: int = 1
     keep_failed: bool = False
     overwrite: bool = False
+    use_ray: bool = False
+    ray_address: str | None = None
+    """With `use_ray`: the Ray cluster to join (None: a local instance of `workers` CPUs).
+    Its tasks write their episodes into the output folder's journal, so across machines the
+    folder must be on a shared file system."""
 
 
 def identity(split: Split, options: DemoOptions, count: int) -> dict:
@@ -156,8 +161,16 @@ def collect(split: Split, out: str | Path, options: DemoOptions, progress=None) 
 
 
 def _results(entries, options: DemoOptions, journal: Journal):
-    """(scenario index, results) as scenarios finish: in this process, or on `workers`
-    fresh (spawned) processes, since a forked copy of a simulator process is not safe."""
+    """(scenario index, results) as scenarios finish: in this process, on `workers` fresh
+    (spawned) processes, since a forked copy of a simulator process is not safe, or as Ray
+    tasks."""
+    if options.use_ray:
+        from cograsp_ms.ray_jobs import RaySession, finished
+
+        with RaySession(options.workers, options.ray_address) as session:
+            task = session.task(run_scenario)
+            yield from finished(session.ray, {task.remote(index, entry, options, journal): index for index, entry in enumerate(entries)})
+        return
     if options.workers == 1:
         for index, entry in enumerate(entries):
             yield index, run_scenario(index, entry, options, journal)

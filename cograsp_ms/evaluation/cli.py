@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
-from cograsp_ms.cli_args import positive_float, positive_int, seed, video_size
+from cograsp_ms.cli_args import add_ray_argument, positive_float, positive_int, seed, video_size
 from cograsp_ms.progress import terminal_progress
 from cograsp_ms.recording import VIDEO_SIZE
 from cograsp_ms.stats import format_rate
@@ -24,7 +25,10 @@ def add_parsers(sub, add_output) -> None:
     )
     p.add_argument("--k", nargs="+", type=positive_int, default=[1, 3, 5], help="success@k reported for these k; max(k) pairs are tried")
     p.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
-    p.add_argument("--workers", type=positive_int, default=1, help="scenarios evaluated in parallel processes (default 1)")
+    p.add_argument(
+        "--workers", type=positive_int, default=None, help="scenarios evaluated in parallel processes (default 1; with --ray alone: the core count)"
+    )
+    add_ray_argument(p)
     p.add_argument("--seed", type=seed, default=0, help="seed of the random policy's draws (per scenario)")
     p.add_argument("--max-plans", type=positive_int, default=2000, help="pairs brute force may plan per scenario before it gives up")
     p.add_argument(
@@ -49,6 +53,7 @@ def _evaluate(args) -> dict:
     from cograsp_ms.evaluation.report import summarise, write_report
     from cograsp_ms.evaluation.run import EvaluationSettings, evaluate, policy_name
     from cograsp_ms.policies.pair_policies import BUNDLED_MODEL, load_policy
+    from cograsp_ms.ray_jobs import address_of
     from cograsp_ms.writing import check_output
 
     split = load_split(args.split)
@@ -57,6 +62,8 @@ def _evaluate(args) -> dict:
     load_policy(args.policy, args.model)
     for spec in args.baselines:
         load_policy(spec, args.model, flag="--baselines")
+    ray_address = address_of(args.ray)
+    workers = args.workers or ((os.cpu_count() or 1) if args.ray == "local" else 1)
     policies = tuple(dict.fromkeys([args.policy, *args.baselines]))
     settings = EvaluationSettings(
         policies=policies,
@@ -71,7 +78,7 @@ def _evaluate(args) -> dict:
         policy_timeout=args.policy_timeout,
     )
     with terminal_progress(args.json, lambda: _bar(f"evaluate {split.name}")) as bar:
-        run = evaluate(split, out, settings, limit=args.limit, workers=args.workers, progress=bar)
+        run = evaluate(split, out, settings, args.limit, workers, bar, use_ray=args.ray is not None, ray_address=ray_address)
     names = [policy_name(spec) for spec in policies]
     summary = summarise(run["episodes"], names, list(settings.ks))
     report = write_report(out, summary, run["episodes"], f"{split.name}, policy {names[0]}")

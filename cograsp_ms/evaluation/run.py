@@ -120,9 +120,20 @@ def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies:
     return out
 
 
-def evaluate(split, out_dir: str | Path, settings: EvaluationSettings, limit: int | None = None, workers: int = 1, progress=None) -> dict:
-    """Run (or continue) the evaluation into `out_dir/episodes.jsonl`; returns the store's
-    episodes of the first `limit` scenarios and the seconds this call took."""
+def evaluate(
+    split,
+    out_dir: str | Path,
+    settings: EvaluationSettings,
+    limit: int | None = None,
+    workers: int = 1,
+    progress=None,
+    use_ray: bool = False,
+    ray_address: str | None = None,
+) -> dict:
+    """Run (or continue) the evaluation into `out_dir/episodes.jsonl`, on `workers`
+    processes or on Ray (a local instance of `workers` CPUs, or the cluster at
+    `ray_address`); returns the store's episodes of the first `limit` scenarios and the
+    seconds this call took."""
     start = time.perf_counter()
     store = EpisodeStore(Path(out_dir) / EPISODES, settings.comparable(split), provenance(evaluation=asdict(settings)))
     entries = list(enumerate(split.scenarios[:limit]))
@@ -132,7 +143,7 @@ def evaluate(split, out_dir: str | Path, settings: EvaluationSettings, limit: in
     if progress is not None:
         progress.reset(total=len(entries))
         progress.update(len(entries) - len(jobs))
-    for episodes in _results(split, jobs, settings, workers):
+    for episodes in _results(split, jobs, settings, workers, use_ray, ray_address):
         for episode in episodes:
             store.append(episode)
         if progress is not None:
@@ -147,8 +158,18 @@ def policy_name(spec: str) -> str:
     return load_policy(spec).name if ":" in spec else spec
 
 
-def _results(split, jobs: dict, settings, workers: int):
-    """Episode lists as scenarios finish: in this process, or on `workers` fresh processes."""
+def _results(split, jobs: dict, settings, workers: int, use_ray: bool, ray_address: str | None):
+    """Episode lists as scenarios finish: in this process, on `workers` fresh processes, or
+    as Ray tasks."""
+    if use_ray:
+        from cograsp_ms.ray_jobs import RaySession, finished
+
+        with RaySession(workers, ray_address) as session:
+            task = session.task(evaluate_scenario)
+            pending = {task.remote(i, split.scenarios[i], settings, specs): i for i, specs in jobs.items()}
+            for _, episodes in finished(session.ray, pending):
+                yield episodes
+        return
     if workers == 1:
         for i, specs in jobs.items():
             yield evaluate_scenario(i, split.scenarios[i], settings, specs)
