@@ -469,4 +469,6 @@ def test_every_number_and_string_of_the_config_has_a_train_flag():
     )
     assert _config_overrides(args) == {"batch_size": 8, "lr": 0.001, "context_set": "sampled", "protocol": "unseen-table"}
     flags = {a.dest for a in build_parser()._subparsers._group_actions[0].choices["train"]._actions}
-    assert {f.name for f in fields(CEConfig)} - flags == {"split_fractions"}
+    assert {f.name for f in fields(CEConfig)} - flags == set()
+    fractions = build_parser().parse_args(["train", "--data", "d.h5", "--out", "o", "--split-fractions", "0.6", "0.3", "0.1"])
+    assert _config_overrides(fractions) == {"split_fractions": (0.6, 0.3, 0.1)}

@@ -58,7 +58,7 @@ def add_parsers(sub, add_output) -> None:
     export.set_defaults(handler=_export)
 
 
-TRAIN_FLAGS = ("epochs", "seed", "split_seed", "protocol", "map_encoder", "map_encoder_weights", "threads")
+TRAIN_FLAGS = ("epochs", "seed", "split_seed", "split_fractions", "protocol", "map_encoder", "map_encoder_weights", "threads")
 """CEConfig fields with a flag of their own above; `_add_config_fields` gives the others one."""
 
 
@@ -146,10 +146,20 @@ def add_split_arguments(parser) -> None:
         "scenario in training), unseen-table (whole tables held out) or paper (random by scenario, with twins)",
     )
     parser.add_argument("--split-seed", type=seed, default=None, help="seed of the split (default 0)")
+    parser.add_argument(
+        "--split-fractions",
+        type=finite_float,
+        nargs=3,
+        default=None,
+        metavar=("TRAIN", "VAL", "TEST"),
+        help="fractions of the training, validation and test parts (default 0.7 0.2 0.1)",
+    )
 
 
 def _overrides(args, names) -> dict:
-    return {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
+    """The given flags' values by field name (lists as the tuples a config holds)."""
+    given = {name: getattr(args, name) for name in names if getattr(args, name, None) is not None}
+    return {name: tuple(value) if isinstance(value, list) else value for name, value in given.items()}
 
 
 def _train(args) -> dict:
@@ -172,7 +182,9 @@ def _pretrain(args) -> dict:
     from cograsp_ms.ce.config import PretrainConfig
     from cograsp_ms.ce.pretrain import pretrain
 
-    summary = pretrain(args.data, args.out, _checked_config(PretrainConfig(), _overrides(args, ("epochs", "split_seed", "protocol"))))
+    summary = pretrain(
+        args.data, args.out, _checked_config(PretrainConfig(), _overrides(args, ("epochs", "split_seed", "split_fractions", "protocol")))
+    )
     if not args.json:
         print(f"wrote {summary['out']} ({summary['epochs']} epochs, validation IoU {summary['val_iou']}, {summary['seconds']:.0f} s)")
     return summary

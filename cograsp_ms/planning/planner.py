@@ -96,14 +96,13 @@ class PlannerConfig:
     """Lattice refinement factor (2 = twice the resolution in x, y and yaw)."""
     object_clearance: float = 0.005
     """Gap the dense check keeps between the carried object and the walls (m): room for
-    the object's tracking error. With the executor's closed loop on the object its p99
-    position error is 0.7 mm (benchmarks/tracking_error.py, 40 pairs); 5 mm keeps that
-    with room for the tight scenes' longer swings."""
+    the object's tracking error under the executor's closed loop, which
+    benchmarks/tracking_error.py measures; it must stay above that error's tail."""
     base_clearance: float = 0.006
     """Gap the dense check keeps between each base and the walls, the tables and (when a
-    base swings) the other base (m): room for the bases' tracking error, whose p99 is
-    5.2 mm and max 5.9 mm with the closed loop on (the bases carry the object's
-    correction; benchmarks/tracking_error.py, 40 pairs)."""
+    base swings) the other base (m): room for the bases' tracking error with the closed
+    loop on (the bases carry the object's correction), which benchmarks/tracking_error.py
+    measures; it must stay above that error's maximum."""
     lattice_slack: float = 0.005
     """The lattice masks keep each clearance plus this (m): a cell is only tested at its
     centre, and a little extra there makes the paths through it pass the dense check."""
