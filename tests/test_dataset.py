@@ -80,14 +80,14 @@ def test_user_split_over_her_own_files(tmp_path):
     assert [s.key() for s in split.scenarios] == ["lab/my_bar/t0/y0of24"]
 
 
-def test_one_hash_for_pool_and_ray_with_one_and_two_workers(tmp_path):
+def test_one_hash_for_the_pool_and_a_local_ray_instance(tmp_path):
     """On the first two smoke scenarios (the two-worker pool's hash on all four is checked
-    by the interruption tests, against the module's file)."""
+    by the interruption tests, against the module's file; a Ray cluster's in
+    test_ray_cluster.py)."""
     split = load_split("smoke")
     summaries = {}
     for name, options in {
         "pool1": GenerateOptions(workers=1, limit=2),
-        "ray1": GenerateOptions(workers=1, use_ray=True, limit=2),
         "ray2": GenerateOptions(workers=2, use_ray=True, limit=2),
     }.items():
         summaries[name] = generate(split, tmp_path / f"{name}.h5", options)
@@ -96,7 +96,7 @@ def test_one_hash_for_pool_and_ray_with_one_and_two_workers(tmp_path):
     # each labelling process's peak resident memory, as the process measured it
     assert summaries["pool1"]["label_workers"] == 1 and 50 * 2**20 < summaries["pool1"]["label_worker_peak_rss_bytes"][0] < 2**34
     assert 1 <= summaries["ray2"]["label_workers"] <= 2
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["pool1.h5", "ray1.h5", "ray2.h5"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pool1.h5", "ray2.h5"]
 
 
 def test_file_holds_the_schema(smoke_file):

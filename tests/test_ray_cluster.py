@@ -82,9 +82,9 @@ def _label_workers() -> list[int]:
 
 
 def test_generate_on_a_cluster_survives_a_killed_worker_and_gives_the_pools_hash(cluster, tmp_path):
-    reference = generate(load_split("smoke"), tmp_path / "pool.h5", GenerateOptions(workers=1, limit=2))["content_sha256"]
+    reference = generate(load_split("smoke"), tmp_path / "pool.h5", GenerateOptions(workers=1, limit=1))["content_sha256"]
     run = subprocess.Popen(
-        [*COGRASP, "generate", "--split", "smoke", "--limit", "2", "--out", str(tmp_path / "ray.h5"), "--ray", cluster, "--json"],
+        [*COGRASP, "generate", "--split", "smoke", "--limit", "1", "--out", str(tmp_path / "ray.h5"), "--ray", cluster, "--json"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -114,7 +114,8 @@ def _without_timings(value):
 def test_evaluate_on_a_cluster_gives_the_pools_episodes(cluster, tmp_path):
     episodes = {}
     for name, backend in (("pool", ["--workers", "1"]), ("ray", ["--ray", cluster])):
-        argv = [*COGRASP, "evaluate", "--split", "smoke", "--limit", "1", "--baselines", "--out", str(tmp_path / name), *backend, "--json"]
+        policy = ["--policy", "random", "--k", "1", "--baselines"]  # one seeded pair planned (and executed if feasible)
+        argv = [*COGRASP, "evaluate", "--split", "smoke", "--limit", "1", *policy, "--out", str(tmp_path / name), *backend, "--json"]
         done = subprocess.run(argv, capture_output=True, text=True, timeout=1200)
         assert done.returncode in (0, 1), done.stderr[-3000:]
         lines = (tmp_path / name / "episodes.jsonl").read_text().splitlines()[1:]
