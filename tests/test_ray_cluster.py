@@ -63,11 +63,12 @@ def cluster(tmp_path_factory):
         for node in nodes:
             if node.poll() is None:
                 os.killpg(node.pid, signal.SIGTERM)
-        for node in nodes:
+        for node in nodes:  # a blocked `ray start` takes its time to exit: a few seconds, then SIGKILL
             try:
-                node.wait(timeout=30)
+                node.wait(timeout=5)
             except subprocess.TimeoutExpired:
                 os.killpg(node.pid, signal.SIGKILL)
+                node.wait(timeout=30)
         for node in nodes:  # anything of the session left behind
             try:
                 os.killpg(node.pid, signal.SIGKILL)
