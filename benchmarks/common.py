@@ -104,6 +104,11 @@ def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tr
             yield found[k]
 
 
+def pair_row(scenario: Scenario, i: int, j: int) -> dict:
+    """The fields every benchmark row starts with: which scenario and which pair."""
+    return dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4), pair=[i, j])
+
+
 def provenance(config: PlannerConfig = FAST, **options) -> dict:
     """The package's provenance (code, dependencies, planner configuration) and any other
     options the numbers depend on."""

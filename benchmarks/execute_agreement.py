@@ -20,7 +20,7 @@ import numpy as np
 
 from cograsp_ms.execution import execute_pair
 from cograsp_ms.planning.planner import FAST
-from common import TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, provenance
+from common import TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, pair_row, provenance
 
 
 def run_half(entries, n: int, rng: np.random.Generator, swinging: bool) -> list[dict]:
@@ -29,11 +29,7 @@ def run_half(entries, n: int, rng: np.random.Generator, swinging: bool) -> list[
         result, _ = execute_pair(s.scenario, s.i, s.j, oracle=s.oracle)
         runs.append(
             dict(
-                scene=s.scenario.scene.name,
-                object=s.scenario.obj.name,
-                table=s.scenario.table,
-                yaw=round(s.scenario.yaw, 4),
-                pair=[s.i, s.j],
+                **pair_row(s.scenario, s.i, s.j),
                 swings=s.plan.swings,
                 fallback=s.fallback,
                 plan_clearance_m=round(s.clearance_m, 4),

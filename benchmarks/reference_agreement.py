@@ -27,7 +27,7 @@ from cograsp_ms.candidates import Candidate, grasp_candidates
 from cograsp_ms.planning.planner import FAST, REFERENCE, PlannerConfig, TransportPlanner
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
-from common import SHIPPED, TIGHT, needs_planning, provenance, random_scenario
+from common import SHIPPED, TIGHT, needs_planning, pair_row, provenance, random_scenario
 
 
 @dataclass
@@ -74,11 +74,7 @@ def compare(draws: list[Draw], config: PlannerConfig = FAST, reference_config: P
             ref, ref_reason = reference.plan(i, j)
             rows.append(
                 dict(
-                    scene=d.scenario.scene.name,
-                    object=d.scenario.obj.name,
-                    table=d.scenario.table,
-                    yaw=round(d.scenario.yaw, 4),
-                    pair=[i, j],
+                    **pair_row(d.scenario, i, j),
                     fast=fast is not None,
                     reference=ref is not None,
                     fast_reason=fast_reason,

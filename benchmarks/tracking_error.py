@@ -24,7 +24,7 @@ import numpy as np
 
 from cograsp_ms.execution import execute_pair
 from cograsp_ms.policies.transport_executor import PHASES, Tracking
-from common import TIGHT, TRAINING_SCENARIOS, feasible_pairs, provenance
+from common import TIGHT, TRAINING_SCENARIOS, feasible_pairs, pair_row, provenance
 
 STATS = ("max", "p50", "p95", "p99")
 
@@ -88,11 +88,7 @@ def main():
             summary = {k: v for k, v in result.to_json().items() if k != "tracking_by_phase"}
             runs.append(
                 dict(
-                    scene=scenario.scene.name,
-                    object=scenario.obj.name,
-                    table=scenario.table,
-                    yaw=round(scenario.yaw, 4),
-                    pair=[i, j],
+                    **pair_row(scenario, i, j),
                     swings=plan.swings,
                     object_feedback=feedback,
                     **summary,

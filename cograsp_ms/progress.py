@@ -6,6 +6,13 @@ import sys
 from contextlib import contextmanager
 
 
+def tqdm_bar(desc: str, unit: str = "scenario"):
+    """A tqdm bar (imported only when one is drawn)."""
+    from tqdm import tqdm
+
+    return tqdm(desc=desc, unit=unit)
+
+
 @contextmanager
 def terminal_progress(quiet: bool, make):
     """Yields `make()` (a bar with a `close`) when stderr is a terminal and not `quiet`,

@@ -75,6 +75,13 @@ class RaySession:
         self.close()
 
 
+def results(function, jobs: dict, cpus: int | None, address: str | None):
+    """(key, function(*args)) of `jobs` {key: args} as Ray tasks finish, in a session of its own."""
+    with RaySession(cpus, address) as session:
+        task = session.task(function)
+        yield from finished(session.ray, {task.remote(*args): key for key, args in jobs.items()})
+
+
 def finished(ray, pending: dict, cancellable=lambda key: True):
     """(key, result) of `pending` {object ref: key} as tasks finish; the tasks left whose
     key is `cancellable` (an actor's are not: kill the actor) are cancelled if the caller

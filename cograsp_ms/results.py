@@ -22,6 +22,7 @@ from pathlib import Path
 
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import code_info
+from cograsp_ms.stats import format_bootstrap, format_rate
 from cograsp_ms.writing import write_json_atomic, write_text_atomic
 
 FOLDER = Path("docs/results")
@@ -160,24 +161,10 @@ def _classification(result: dict) -> list[str]:
     ]
     for key in ("accuracy", "precision", "recall"):
         if key in iv:
-            lines.append(f"- {key} {_rate_text(iv[key])}")
+            lines.append(f"- {key} {format_rate(iv[key])}")
     if "f1" in iv:
-        lines.append(f"- F1 {_f1_text(iv['f1'])}")
+        lines.append(f"- F1 {format_bootstrap(iv['f1'])}")
     return lines
-
-
-def _f1_text(f1: dict) -> str:
-    if f1.get("rate") is None:
-        return "n/a"
-    ci = f1.get("ci95")
-    return f"{100 * f1['rate']:.1f} %" + (f" (95 % CI {100 * ci[0]:.1f}–{100 * ci[1]:.1f}, {f1.get('interval', '')})" if ci else "")
-
-
-def _rate_text(r: dict) -> str:
-    if not r.get("n"):
-        return "n/a (0 of 0)"
-    lo, hi = r["ci95"]
-    return f"{100 * r['rate']:.1f} % ({r['k']} of {r['n']}; 95 % CI {100 * lo:.1f}–{100 * hi:.1f})"
 
 
 def _calibration(cal: dict) -> list[str]:
@@ -185,9 +172,9 @@ def _calibration(cal: dict) -> list[str]:
     for rule, found in cal.items():
         if rule in ("by", "groups") or not isinstance(found, dict):
             continue
-        parts = [f"{key} {_rate_text(found[key])}" for key in ("precision", "recall") if isinstance(found.get(key), dict)]
+        parts = [f"{key} {format_rate(found[key])}" for key in ("precision", "recall") if isinstance(found.get(key), dict)]
         if isinstance(found.get("f1"), dict):
-            parts.append(f"F1 {_f1_text(found['f1'])}")
+            parts.append(f"F1 {format_bootstrap(found['f1'])}")
         lines.append(f"  - rule `{rule}`: " + "; ".join(parts))
     return lines
 
@@ -200,14 +187,14 @@ def _section(records: dict, name: str, entry: dict) -> list[str]:
     if entry["kind"] == "offline":
         lines.append(f"- scenarios {result['scenarios']}, {result['scenarios_without_feasible']} without a feasible pair")
         for k in KS:
-            over_all, over_feasible = (_rate_text(result["intervals"][f"top{k}{part}"]) for part in ("_all", ""))
+            over_all, over_feasible = (format_rate(result["intervals"][f"top{k}{part}"]) for part in ("_all", ""))
             lines.append(f"- top-{k}: {over_all} over all; {over_feasible} over those with a feasible pair")
         lines += _classification(result)
         if "calibration" in result:
             lines += _calibration(result["calibration"])
     else:
         for policy, eps in result["policies"].items():
-            tops = "; ".join(f"success@{k} {_rate_text(eps['intervals'][f'top{k}'])}" for k in KS if f"top{k}" in eps["intervals"])
+            tops = "; ".join(f"success@{k} {format_rate(eps['intervals'][f'top{k}'])}" for k in KS if f"top{k}" in eps["intervals"])
             lines.append(f"- {policy}: {tops}")
         if result.get("agreement"):
             lines.append(f"- planner label against physics: `{json.dumps(result['agreement'])}`")

@@ -41,6 +41,15 @@ def format_rate(r: dict, digits: int = 1) -> str:
     return f"{f.format(100 * r['rate'])} % ({r['k']} of {r['n']}; 95 % CI {f.format(100 * lo)}-{f.format(100 * hi)})"
 
 
+def format_bootstrap(r: dict, digits: int = 1) -> str:
+    """'76.8 % (95 % CI 75.2-78.4, bootstrap over scenarios)' of {"rate", "ci95", "interval"}."""
+    if r.get("rate") is None:
+        return "n/a"
+    f, ci = f"{{:.{digits}f}}", r.get("ci95")
+    interval = "n/a" if ci is None else f"{f.format(100 * ci[0])}-{f.format(100 * ci[1])}"
+    return f"{f.format(100 * r['rate'])} % (95 % CI {interval}, {r['interval']})"
+
+
 def bootstrap_interval(per_unit: np.ndarray, statistic, resamples: int = 2000, seed: int = 0) -> tuple[float, float] | None:
     """Percentile 95 % interval of `statistic(rows summed over a resample of units)`:
     per_unit is (units, ...) counts, e.g. tp / fp / fn per scenario."""

@@ -9,7 +9,7 @@ import pytest
 from cograsp_ms.cli import main
 from cograsp_ms.errors import InputError
 from cograsp_ms.evaluation.episodes import EpisodeStore, read_episodes
-from cograsp_ms.evaluation.protocol import run_episode
+from cograsp_ms.evaluation.protocol import EXECUTION_FIELDS, run_episode
 from cograsp_ms.policies.pair_policies import BruteForcePolicy, PairQuery, RandomPolicy, load_policy
 
 
@@ -60,19 +60,7 @@ def test_protocol_stops_at_first_physical_success_and_counts_planner_calls():
             success=ok,
             reason="ok" if ok else "grasp_slip",
             wall_seconds=1.0,
-            to_json=lambda: dict.fromkeys(
-                (
-                    "task_success",
-                    "step_failure",
-                    "max_slip_m",
-                    "reach_min_m",
-                    "reach_max_m",
-                    "final_pos_err_m",
-                    "final_yaw_err_rad",
-                    "object_pos_err_max_m",
-                    "sim_seconds",
-                )
-            ),
+            to_json=lambda: dict.fromkeys(EXECUTION_FIELDS),
         )
         return result, None
 

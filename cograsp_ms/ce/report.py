@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cograsp_ms.stats import format_rate
+from cograsp_ms.stats import format_bootstrap, format_rate
 from cograsp_ms.writing import atomic_output, write_text_atomic
 
 PAPER = {
@@ -50,8 +50,7 @@ def report_markdown(results: dict) -> str:
     rates = [f"| top-{k}, scenarios with a feasible pair | {format_rate(intervals[f'top{k}'])} |" for k in ks]
     rates += [f"| top-{k}, all scenarios (none feasible = miss) | {format_rate(intervals[f'top{k}_all'])} |" for k in ks]
     rates += [f"| {n} (pairs) | {format_rate(intervals[n], 2)} |" for n in ("accuracy", "precision", "recall")]
-    f1 = intervals["f1"]
-    rates.append(f"| F1 | {100 * f1['rate']:.2f} % (95 % CI {_interval(f1['ci95'])}, {f1['interval']}) |")
+    rates.append(f"| F1 | {format_bootstrap(intervals['f1'], 2)} |")
     protocol = f" under protocol `{results['protocol']}`" if results.get("protocol") else ""
     return "\n".join(
         [
@@ -89,10 +88,6 @@ def report_markdown(results: dict) -> str:
             "",
         ]
     )
-
-
-def _interval(ci) -> str:
-    return "n/a" if ci is None else f"{100 * ci[0]:.2f}-{100 * ci[1]:.2f}"
 
 
 def _figure():

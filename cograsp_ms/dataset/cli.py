@@ -6,7 +6,7 @@ from __future__ import annotations
 import os
 
 from cograsp_ms.cli_args import add_ray_argument, bounded_int, positive_int, seed
-from cograsp_ms.progress import terminal_progress
+from cograsp_ms.progress import terminal_progress, tqdm_bar
 
 MAP_SIZE_MAX = 2048
 """Largest map image `generate` renders (12 MB of RGB per scenario; the CE model reads 224)."""
@@ -49,7 +49,7 @@ def _generate(args) -> dict:
         map_size=args.map_size,
         overwrite=args.overwrite,
     )
-    with terminal_progress(args.json, lambda: _bar(f"generate {split.name}", "scenario")) as bar:
+    with terminal_progress(args.json, lambda: tqdm_bar(f"generate {split.name}")) as bar:
         summary = generate(split, args.out, options, progress=bar)
     if not args.json:
         print(
@@ -59,12 +59,6 @@ def _generate(args) -> dict:
         if summary.get("label_worker_peak_rss_bytes"):
             print(f"largest labelling worker: {summary['label_worker_peak_rss_bytes'][0] / 2**30:.2f} GiB resident at its peak")
     return summary
-
-
-def _bar(desc: str, unit: str):
-    from tqdm import tqdm
-
-    return tqdm(desc=desc, unit=unit)
 
 
 def _dataset_info(args) -> dict:

@@ -7,7 +7,7 @@ import argparse
 import os
 
 from cograsp_ms.cli_args import add_ray_argument, positive_int, seed
-from cograsp_ms.progress import terminal_progress
+from cograsp_ms.progress import terminal_progress, tqdm_bar
 
 MODES = ("state", "state_dict", "none", "sensor_data", "pointcloud", "rgbd")
 TEXTURES = ("rgb", "depth", "segmentation", "position", "normal", "albedo")
@@ -79,7 +79,7 @@ def _demos(args) -> dict:
         use_ray=args.ray is not None,
         ray_address=address_of(args.ray),
     )
-    with terminal_progress(args.json, lambda: _bar(f"demos {split.name}")) as bar:
+    with terminal_progress(args.json, lambda: tqdm_bar(f"demos {split.name}")) as bar:
         summary = collect(split, args.out, options, progress=bar)
     if not args.json:
         per_demo = "" if summary["seconds_per_demo"] is None else f", {summary['seconds_per_demo']:.1f} s per demonstration"
@@ -88,12 +88,6 @@ def _demos(args) -> dict:
             f"({summary['failed']} failed){per_demo}"
         )
     return summary
-
-
-def _bar(desc: str):
-    from tqdm import tqdm
-
-    return tqdm(desc=desc, unit="scenario")
 
 
 def _replay(args) -> dict:

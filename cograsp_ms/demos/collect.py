@@ -165,11 +165,10 @@ def _results(entries, options: DemoOptions, journal: Journal):
     (spawned) processes, since a forked copy of a simulator process is not safe, or as Ray
     tasks."""
     if options.use_ray:
-        from cograsp_ms.ray_jobs import RaySession, finished
+        from cograsp_ms import ray_jobs
 
-        with RaySession(options.workers, options.ray_address) as session:
-            task = session.task(run_scenario)
-            yield from finished(session.ray, {task.remote(index, entry, options, journal): index for index, entry in enumerate(entries)})
+        tasks = {index: (index, entry, options, journal) for index, entry in enumerate(entries)}
+        yield from ray_jobs.results(run_scenario, tasks, options.workers, options.ray_address)
         return
     if options.workers == 1:
         for index, entry in enumerate(entries):

@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 
 from cograsp_ms.cli_args import add_ray_argument, positive_float, positive_int, seed, video_size
-from cograsp_ms.progress import terminal_progress
+from cograsp_ms.progress import terminal_progress, tqdm_bar
 from cograsp_ms.recording import VIDEO_SIZE
 from cograsp_ms.stats import format_rate
 
@@ -77,7 +77,7 @@ def _evaluate(args) -> dict:
         video_size=args.video_size,
         policy_timeout=args.policy_timeout,
     )
-    with terminal_progress(args.json, lambda: _bar(f"evaluate {split.name}")) as bar:
+    with terminal_progress(args.json, lambda: tqdm_bar(f"evaluate {split.name}")) as bar:
         run = evaluate(split, out, settings, args.limit, workers, bar, use_ray=args.ray is not None, ray_address=ray_address)
     names = [policy_name(spec) for spec in policies]
     summary = summarise(run["episodes"], names, list(settings.ks))
@@ -88,9 +88,3 @@ def _evaluate(args) -> dict:
             print(f"{name:>12}: " + "  ".join(f"success@{k} {format_rate(rates['intervals'][f'top{k}'])}" for k in settings.ks))
         print(f"{summary['episodes']} scenarios, {run['seconds']:.0f} s; report {report}")
     return {**summary, "out": out, "report": report, "seconds": run["seconds"]}
-
-
-def _bar(desc: str):
-    from tqdm import tqdm
-
-    return tqdm(desc=desc, unit="scenario")

@@ -162,13 +162,11 @@ def _results(split, jobs: dict, settings, workers: int, use_ray: bool, ray_addre
     """Episode lists as scenarios finish: in this process, on `workers` fresh processes, or
     as Ray tasks."""
     if use_ray:
-        from cograsp_ms.ray_jobs import RaySession, finished
+        from cograsp_ms import ray_jobs
 
-        with RaySession(workers, ray_address) as session:
-            task = session.task(evaluate_scenario)
-            pending = {task.remote(i, split.scenarios[i], settings, specs): i for i, specs in jobs.items()}
-            for _, episodes in finished(session.ray, pending):
-                yield episodes
+        tasks = {i: (i, split.scenarios[i], settings, specs) for i, specs in jobs.items()}
+        for _, episodes in ray_jobs.results(evaluate_scenario, tasks, workers, ray_address):
+            yield episodes
         return
     if workers == 1:
         for i, specs in jobs.items():
