@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cograsp_ms.cli_args import OneLineParser, finite_float, integer, video_size
+from cograsp_ms.cli_args import OneLineParser, add_video_arguments, finite_float, integer
 from cograsp_ms.errors import InputError
 from cograsp_ms.specs import SpecError
 from cograsp_ms.writing import check_output, json_text
@@ -30,18 +30,6 @@ def _add_output(parser: argparse.ArgumentParser, flag: str, folder: bool = False
     """An output path flag, recorded so `main` checks it can be written before any work."""
     parser.add_argument(flag, **kwargs)
     parser.set_defaults(outputs=(*(parser.get_default("outputs") or ()), (flag, folder)))
-
-
-def _add_video_size(parser: argparse.ArgumentParser) -> None:
-    from cograsp_ms.recording import VIDEO_SIZE
-
-    parser.add_argument(
-        "--video-size",
-        type=video_size,
-        default=VIDEO_SIZE,
-        metavar="WxH",
-        help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]}; rendering on the CPU costs by the pixel)",
-    )
 
 
 def _check_outputs(args) -> None:
@@ -202,7 +190,7 @@ def _execute(args) -> dict:
     from cograsp_ms.oracle import FeasibilityOracle
 
     oracle = FeasibilityOracle(scenario, candidates=candidates)
-    result, video = execute_pair(scenario, i, j, video_dir=args.video, oracle=oracle, video_size=args.video_size)
+    result, video = execute_pair(scenario, i, j, video_dir=args.video, oracle=oracle, video_size=args.video_size, video_fps=args.video_fps)
     if not args.json:
         print(_execution_line(i, j, result, video))
     return {**result.to_json(), "video": video}
@@ -221,7 +209,7 @@ def _execution_line(i: int, j: int, result, video) -> str:
 def _demo(args) -> dict:
     from cograsp_ms.demo import run_demo
 
-    summary = run_demo(args.out, args.video_size)
+    summary = run_demo(args.out, args.video_size, args.video_fps)
     if not args.json:
         print(f"{summary['scenario']}: pair {summary['pair']} -> {summary['reason']}")
         print(f"video: {summary['video']}")
@@ -256,12 +244,12 @@ def build_parser() -> argparse.ArgumentParser:
     execute = sub.add_parser("execute", help="full-physics run of one planned pair")
     _add_scenario_flags(execute, pair=True)
     _add_output(execute, "--video", folder=True, help="folder for the mp4 (overview camera)")
-    _add_video_size(execute)
+    add_video_arguments(execute)
     execute.set_defaults(handler=_execute)
 
     demo = sub.add_parser("demo", help="two robots carry a bar through the lab's 65 cm passage in full physics; writes video + summary")
     _add_output(demo, "--out", folder=True, default="outputs/demo", help="folder for the video and summary.json (default: outputs/demo)")
-    _add_video_size(demo)
+    add_video_arguments(demo)
     demo.set_defaults(handler=_demo)
 
     from cograsp_ms import results_cli

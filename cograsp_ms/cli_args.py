@@ -94,6 +94,35 @@ def video_size(text: str) -> tuple[int, int]:
         raise argparse.ArgumentTypeError(str(err)) from None
 
 
+def video_fps(text: str) -> int:
+    """Frames per second: a divisor of the control rate (a frame every N control steps)."""
+    from cograsp_ms.recording import frame_stride
+    from cograsp_ms.sim_settings import CONTROL_FREQ
+
+    value = positive_int(text)
+    try:
+        frame_stride(value, CONTROL_FREQ)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"{err}: {text!r}") from None
+    return value
+
+
+def add_video_arguments(parser: argparse.ArgumentParser) -> None:
+    """--video-size WxH and --video-fps N: rendering on the CPU costs by the pixel and by the frame."""
+    from cograsp_ms.recording import VIDEO_FPS, VIDEO_SIZE
+
+    parser.add_argument(
+        "--video-size", type=video_size, default=VIDEO_SIZE, metavar="WxH", help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})"
+    )
+    parser.add_argument(
+        "--video-fps",
+        type=video_fps,
+        default=VIDEO_FPS,
+        metavar="N",
+        help=f"frames per second, a divisor of the 20 Hz control rate (default {VIDEO_FPS})",
+    )
+
+
 def add_ray_argument(parser: argparse.ArgumentParser) -> None:
     """`--ray [ADDRESS]`: a local Ray instance ("local"), or the running cluster at ADDRESS
     (ray_jobs.address_of checks that it answers before any work)."""

@@ -11,7 +11,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
-from cograsp_ms.recording import VIDEO_SIZE
+from cograsp_ms.recording import VIDEO_FPS, VIDEO_SIZE
 from cograsp_ms.writing import write_json_atomic
 
 DEMO_SCENARIO = ("lab_bar", 0, 0)
@@ -19,7 +19,7 @@ DEMO_SCENARIO = ("lab_bar", 0, 0)
 TOP = 5
 
 
-def run_demo(out: str | Path, video_size: tuple[int, int] = VIDEO_SIZE) -> dict:
+def run_demo(out: str | Path, video_size: tuple[int, int] = VIDEO_SIZE, video_fps: int = VIDEO_FPS) -> dict:
     from cograsp_ms.candidates import grasp_candidates
     from cograsp_ms.dataset.record import MapRenderer
     from cograsp_ms.dataset.splits import load_split
@@ -42,7 +42,7 @@ def run_demo(out: str | Path, video_size: tuple[int, int] = VIDEO_SIZE) -> dict:
     query = PairQuery(scenario, candidates, [0, 0], lambda: map_image, oracle)
     policy = CEPolicy()
     ranked = policy.order(query)[:TOP]
-    video = VideoSettings(str(out), video_size, map_image)
+    video = VideoSettings(str(out), video_size, video_fps, map_image)
     episode = run_episode(query, policy, TOP, lambda i, j, plan: execute_plan(scenario, (candidates[i], candidates[j]), plan, video))
     last = episode["attempts"][-1]
     plan, _ = query.plan(*last["pair"])

@@ -9,7 +9,7 @@ import gymnasium as gym
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.trajectory import timed
 from cograsp_ms.policies.transport_executor import ExecutionResult, TransportExecutor
-from cograsp_ms.recording import VIDEO_SIZE, Filming
+from cograsp_ms.recording import VIDEO_FPS, VIDEO_SIZE, Filming, frame_stride
 from cograsp_ms.scenario import Scenario
 from cograsp_ms.video import Legible, VideoSettings
 
@@ -24,7 +24,8 @@ def make_env(scenario: Scenario, robot_poses, render: bool, render_size: tuple[i
         yaw_rad=scenario.yaw,
         robot_poses=[list(p) for p in robot_poses],
         control_mode="pd_joint_pos_base_pose",
-        obs_mode="state",
+        obs_mode="none",  # the executor reads the task's state itself: no observation or reward to compute per step
+        reward_mode="none",
         render_mode="rgb_array" if render else None,
         sim_backend="cpu",
         render_backend="cpu" if render else "none",
@@ -41,13 +42,14 @@ def execute_pair(
     oracle: FeasibilityOracle | None = None,
     object_feedback: bool = True,
     video_size: tuple[int, int] = VIDEO_SIZE,
+    video_fps: int = VIDEO_FPS,
 ):
     """(ExecutionResult, video path or None); `object_feedback`: the executor's closed loop on the object."""
     oracle = oracle or FeasibilityOracle(scenario)
     plan, reason = oracle.plan(i, j)
     if plan is None:
         return ExecutionResult.infeasible(reason), None
-    video = None if video_dir is None else VideoSettings(str(video_dir), video_size)
+    video = None if video_dir is None else VideoSettings(str(video_dir), video_size, video_fps)
     return execute_plan(scenario, (oracle.candidates[i], oracle.candidates[j]), plan, video, object_feedback)
 
 
@@ -59,8 +61,9 @@ def execute_plan(scenario: Scenario, pair, plan, video: VideoSettings | None = N
     name = (video and video.name) or f"{scenario.scene.name}_{scenario.obj.name}_t{scenario.table}_pair{i}-{j}"
     env = make_env(scenario, [c.base_pose for c in pair], render=video is not None, render_size=video and video.size)
     if video is not None:
-        env = Legible(env, trajectory, f"{scenario.scene.name} / {scenario.obj.name} / table {scenario.table} / pair {i}-{j}", video.map_image)
-    with Filming(env, None if video is None else video.folder, name) as film:
+        title = f"{scenario.scene.name} / {scenario.obj.name} / table {scenario.table} / pair {i}-{j}"
+        env = Legible(env, trajectory, title, video.map_image, frame_stride(video.fps, env.unwrapped.control_freq))
+    with Filming(env, None if video is None else video.folder, name, video and video.fps) as film:
         film.env.reset(seed=0)
         executor = TransportExecutor(film.env, trajectory, (pair[0].handle, pair[1].handle), object_feedback)
         if video is not None:

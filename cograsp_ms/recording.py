@@ -18,10 +18,22 @@ from cograsp_ms.writing import remove_stale, staging_prefix
 
 VIDEO_SIZE = (1280, 720)
 """Default video resolution: the robots' grasps stay legible (video.py frames them large)."""
+VIDEO_FPS = 10
+"""Default frame rate: every second control step. Frames, not physics, bound a filmed run on
+the CPU (lavapipe renders a 1280x720 frame in about 0.28 s on 2 cores, the physics of a
+control step takes 0.03 s), and the robots move a few centimetres per frame at 10 fps."""
+
+
+def frame_stride(fps: int, control_freq: int) -> int:
+    """Control steps per video frame; `fps` must divide the control frequency."""
+    if fps < 1 or control_freq % fps:
+        raise ValueError(f"video fps must divide the control frequency ({control_freq} Hz), got {fps}")
+    return control_freq // fps
 
 
 class Filming:
-    def __init__(self, env, video_dir: str | Path | None, name: str):
+    def __init__(self, env, video_dir: str | Path | None, name: str, fps: int | None = None):
+        """`fps`: frames per second of the video (default: one per control step)."""
         self.env, self.name, self.staging = env, name, None
         if video_dir is None:
             return
@@ -31,8 +43,17 @@ class Filming:
         self.target.parent.mkdir(parents=True, exist_ok=True)
         remove_stale(self.target, "recording")
         self.staging = Path(tempfile.mkdtemp(prefix=staging_prefix(self.target, "recording"), dir=self.target.parent))
-        fps = env.unwrapped.control_freq
-        self.env = RecordEpisode(env, str(self.staging), save_trajectory=False, save_video=True, video_fps=fps, save_on_reset=False)
+        fps = fps or env.unwrapped.control_freq
+        stride = frame_stride(fps, env.unwrapped.control_freq)
+        self.env = RecordEpisode(
+            env,
+            str(self.staging),
+            save_trajectory=False,
+            save_video=True,
+            video_fps=fps,
+            save_on_reset=False,
+            save_video_trigger=lambda steps: steps % stride == 0,
+        )
 
     def save(self) -> str | None:
         """Path of the finished video (None when not filming)."""

@@ -17,25 +17,26 @@ import cv2
 import gymnasium as gym
 import numpy as np
 
-from cograsp_ms.recording import VIDEO_SIZE
+from cograsp_ms.recording import VIDEO_FPS, VIDEO_SIZE
 
 ELEVATION = np.deg2rad(58.0)
 """Camera elevation: steep enough to see over the walls next to the robots."""
 MARGIN = 0.9
 """Metres kept around the bases' and the object's centres (a base is 0.69 m long)."""
 SMOOTHING = 0.12
-"""Share of the way to the new aim the camera moves per frame."""
+"""Share of the way to the new aim the camera moves per control step."""
 COLOURS = {"object": (40, 90, 220), "base": (230, 170, 0), "done": (60, 200, 60)}
 
 
 @dataclass(frozen=True)
 class VideoSettings:
-    """Where a video goes, its size and name (default: scenario and pair); `map_image` is
-    the map the inset shows (the policy's observation), else the env's map camera is read
-    at the first frame."""
+    """Where a video goes, its size, frame rate and name (default: scenario and pair);
+    `map_image` is the map the inset shows (the policy's observation), else the env's map
+    camera is read at the first frame."""
 
     folder: str
     size: tuple[int, int] = VIDEO_SIZE
+    fps: int = VIDEO_FPS
     map_image: np.ndarray | None = None
     name: str | None = None
 
@@ -58,9 +59,11 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 class Legible(gym.Wrapper):
-    def __init__(self, env, trajectory, title: str, map_image: np.ndarray | None = None):
+    def __init__(self, env, trajectory, title: str, map_image: np.ndarray | None = None, stride: int = 1):
+        """`stride`: control steps per frame (the camera's smoothing is per control step)."""
         super().__init__(env)
         self.trajectory, self.title, self.map = trajectory, title, map_image
+        self.smoothing = 1.0 - (1.0 - SMOOTHING) ** stride
         self.phase_source = None
         self.aim: np.ndarray | None = None  # (x, y, distance)
 
@@ -88,7 +91,7 @@ class Legible(gym.Wrapper):
         half_fov = 0.5 * float(camera.fovy)
         radius = np.linalg.norm(points - centre, axis=1).max() + MARGIN
         target = np.array([*centre, radius / np.tan(half_fov)])
-        self.aim = target if self.aim is None else self.aim + SMOOTHING * (target - self.aim)
+        self.aim = target if self.aim is None else self.aim + self.smoothing * (target - self.aim)
         x, y, distance = self.aim
         eye = [x, y - distance * np.cos(ELEVATION), 0.3 + distance * np.sin(ELEVATION)]
         camera.set_local_pose(sapien_utils.look_at(eye, [x, y, 0.3]).sp)

@@ -25,7 +25,7 @@ def test_demo_writes_video_and_summary(tmp_path):
     out_dir = tmp_path / "demo"
     # a guard against a hang, not a timing (beside the rest of the suite on 2 cores the full-size demo took over 600 s);
     # a small video: the full-size one is `make demo`
-    out = run("demo", "--out", str(out_dir), "--video-size", "320x192", "--json", timeout=1800)
+    out = run("demo", "--out", str(out_dir), "--video-size", "320x192", "--video-fps", "5", "--json", timeout=1800)
     assert out.returncode == 0, out.stderr[-2000:]
     result = json.loads(out.stdout.strip().splitlines()[-1])
     assert result["success"] is True and result["reason"] == "ok"

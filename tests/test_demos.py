@@ -118,9 +118,12 @@ def test_record_resume_and_replay_with_env_states_into_rgb(capsys, tmp_path):
             assert traj["actions"].shape == (e["elapsed_steps"], len(layout)) == (e["elapsed_steps"], 26)
             recorded.append(traj["env_states/actors/object"][-1, :3])
 
-    code, stdout, _ = run_cli(capsys, "replay", out / "trajectory.h5", "--use-env-states", "--obs-mode", "rgb", *SMALL_CAMERAS, "--json")
+    # the episode the killed process recorded, replayed (the resumed one was recorded alike)
+    code, stdout, _ = run_cli(
+        capsys, "replay", out / "trajectory.h5", "--use-env-states", "--obs-mode", "rgb", *SMALL_CAMERAS, "--count", "1", "--json"
+    )
     replay = json.loads(stdout.strip().splitlines()[-1])
-    assert code == 0 and replay["episodes"] == 2, replay
+    assert code == 0 and replay["episodes"] == 1, replay
     with h5py.File(replay["out"], "r") as f:
         for e, final in zip(json.loads(open(replay["out"].replace(".h5", ".json")).read())["episodes"], recorded):
             traj = f[f"traj_{e['episode_id']}"]

@@ -215,6 +215,8 @@ def test_user_policy_evaluates_a_tiny_split_in_physics_and_resumes(tmp_path, cap
         str(tmp_path / "videos"),
         "--video-size",
         "320x192",
+        "--video-fps",
+        "5",
         "--json",
     ]
     assert main(args) == 0
@@ -228,7 +230,7 @@ def test_user_policy_evaluates_a_tiny_split_in_physics_and_resumes(tmp_path, cap
     video = episodes[0]["attempts"][0]["video"]
     capture = cv2.VideoCapture(video)
     assert (capture.get(cv2.CAP_PROP_FRAME_WIDTH), capture.get(cv2.CAP_PROP_FRAME_HEIGHT)) == (320, 192)
-    assert capture.get(cv2.CAP_PROP_FRAME_COUNT) > 100
+    assert capture.get(cv2.CAP_PROP_FRAME_COUNT) > 100 and capture.get(cv2.CAP_PROP_FPS) == 5
     assert "(videos/0000_lab_lab_bar_t0_y0of24_pair" in (tmp_path / "report.md").read_text()
     assert main(args) == 0  # everything on file: nothing is run again, the report is rebuilt
     assert len(read_episodes(tmp_path / "episodes.jsonl")[1]) == 1

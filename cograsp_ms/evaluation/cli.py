@@ -5,9 +5,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from cograsp_ms.cli_args import add_ray_argument, positive_float, positive_int, seed, video_size
+from cograsp_ms.cli_args import add_ray_argument, add_video_arguments, positive_float, positive_int, seed
 from cograsp_ms.progress import terminal_progress, tqdm_bar
-from cograsp_ms.recording import VIDEO_SIZE
 from cograsp_ms.stats import format_rate
 
 
@@ -42,9 +41,7 @@ def add_parsers(sub, add_output) -> None:
     add_output(p, "--videos", folder=True, default=None, help="film the evaluated policy's executions into this folder")
     p.add_argument("--video-episodes", type=positive_int, default=3, help="film the first N scenarios (default 3)")
     p.add_argument("--video-failures", action="store_true", help="film every scenario, keep only failed executions")
-    p.add_argument(
-        "--video-size", type=video_size, default=VIDEO_SIZE, metavar="WxH", help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})"
-    )
+    add_video_arguments(p)
     p.set_defaults(handler=_evaluate)
 
 
@@ -75,6 +72,7 @@ def _evaluate(args) -> dict:
         video_episodes=args.video_episodes,
         video_failures=args.video_failures,
         video_size=args.video_size,
+        video_fps=args.video_fps,
         policy_timeout=args.policy_timeout,
     )
     with terminal_progress(args.json, lambda: tqdm_bar(f"evaluate {split.name}")) as bar:

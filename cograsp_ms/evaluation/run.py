@@ -19,7 +19,7 @@ from cograsp_ms import worker_pool
 from cograsp_ms.evaluation.episodes import EpisodeStore
 from cograsp_ms.evaluation.protocol import run_episode
 from cograsp_ms.provenance import code_info, file_sha256, provenance
-from cograsp_ms.recording import VIDEO_SIZE
+from cograsp_ms.recording import VIDEO_FPS, VIDEO_SIZE
 
 EPISODES = "episodes.jsonl"
 
@@ -40,6 +40,7 @@ class EvaluationSettings:
     video_failures: bool = False
     """... or only its failed executions (every execution is filmed, successes deleted)."""
     video_size: tuple[int, int] = VIDEO_SIZE
+    video_fps: int = VIDEO_FPS
     policy_timeout: float | None = 60.0
     """Seconds of its own time a user's MODULE:CLASS policy may take per scenario before it
     is stopped with a `policy_error` (the built-in policies are the package's own code, and
@@ -91,7 +92,9 @@ def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies:
             from cograsp_ms.video import VideoSettings
 
             video = (
-                VideoSettings(settings.videos, settings.video_size, render_map(), f"{index:04d}_{entry.key().replace('/', '_')}_pair{i}-{j}")
+                VideoSettings(
+                    settings.videos, settings.video_size, settings.video_fps, render_map(), f"{index:04d}_{entry.key().replace('/', '_')}_pair{i}-{j}"
+                )
                 if filming
                 else None
             )
