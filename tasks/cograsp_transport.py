@@ -17,12 +17,16 @@ from mani_skill.utils import sapien_utils
 from mani_skill.utils.structs.pose import Pose
 
 from cograsp_ms import robot_model, success
+from cograsp_ms.contacts import pairwise_forces
 from cograsp_ms.registration import register_task
 from cograsp_ms.robots import DingoGen3Lite
 from cograsp_ms.scenario import Scenario
 from cograsp_ms.sim_settings import grasp_sim_config
 
 from .scenario_builder import ScenarioSceneBuilder
+
+COLLISION_FORCE = 1.0
+"""Contact force (N) above which the object or a base touching a wall or a table is a collision."""
 
 
 @register_task("CoGraspTransport-v1")
@@ -171,17 +175,19 @@ class CoGraspTransportEnv(BaseEnv):
         rot = self.object.pose.to_transformation_matrix()[:, :3, :3]
         return self.object.pose.p[:, None, :] + self._handle_local[None] @ rot.transpose(1, 2)
 
-    def _touching(self, a, b, threshold: float = 1.0) -> torch.Tensor:
-        return torch.linalg.norm(self.scene.get_pairwise_contact_forces(a, b), axis=1) > threshold
-
     def evaluate(self) -> dict[str, Any]:
         pose = self.object.pose
         dist = torch.linalg.norm(pose.p[:, :2] - self._goal, axis=1)
         up = pose.to_transformation_matrix()[:, 2, 2]
-        grasped = [a.is_grasping(self.object) for a in self.agent.agents]
-        wall_collision = self._touching(self.object, self.walls)
-        for a in self.agent.agents:
-            wall_collision |= self._touching(a.base_link, self.walls) | self._touching(a.base_link, self.tables)
+        agents = self.agent.agents
+        pairs = [pair for a in agents for pair in a.pad_pairs(self.object)]
+        pairs += [(self.object, self.walls)] + [(a.base_link, other) for a in agents for other in (self.walls, self.tables)]
+        forces = pairwise_forces(self.scene, pairs)
+        grasped = [a.is_grasping(self.object, pad_forces=forces[2 * k : 2 * k + 2]) for k, a in enumerate(agents)]
+        touching = [torch.linalg.norm(f, axis=1) > COLLISION_FORCE for f in forces[2 * len(agents) :]]
+        wall_collision = touching[0]
+        for k in range(len(agents)):
+            wall_collision |= touching[1 + 2 * k] | touching[2 + 2 * k]
         upright = up >= self.upright_cos
         lifted = pose.p[:, 2] > self.scenario.rest_height + 0.05
         object_at_goal = dist <= self.goal_tolerance

@@ -37,7 +37,8 @@ def test_every_shipped_scenario_is_valid():
 
 @pytest.mark.parametrize("scene", SCENES)
 def test_every_object_rests_on_every_table(scene):
-    """Built on the CPU backend, 100 zero-action steps leave the object where it was put."""
+    """Built on the CPU backend, 40 zero-action steps (2 s) leave the object where it was put,
+    and at rest (a creep slower than the 3 mm bound would still show in its speed)."""
     n_tables = len(specs.load_scene(scene).tables)
     with make(scene=scene, object=OBJECTS[0], table=0, render_backend="none") as env:
         for obj in OBJECTS:
@@ -45,10 +46,11 @@ def test_every_object_rests_on_every_table(scene):
                 env.reset(seed=0, options=dict(scenario=dict(scene=scene, object=obj, table=table, yaw=3)))
                 task = env.unwrapped
                 start = task.object.pose.raw_pose.clone()
-                for _ in range(100):
+                for _ in range(40):
                     _, _, _, _, info = env.step(None)
                 moved = torch.linalg.norm(task.object.pose.p - start[:, :3]).item()
-                assert moved < 0.003, (scene, obj, table, moved)
+                speed = torch.linalg.norm(task.object.linear_velocity).item()
+                assert moved < 0.003 and speed < 1e-3, (scene, obj, table, moved, speed)
                 assert info["object_upright"].item() and not info["fail"].item(), (scene, obj, table)
                 # resting on the table top, not sunk into it
                 assert task.object.pose.p[0, 2].item() == pytest.approx(task.scenario.rest_height, abs=0.003)

@@ -20,6 +20,7 @@ from mani_skill.utils.structs.actor import Actor
 
 from cograsp_ms import robot_model
 from cograsp_ms.arm_kinematics import IKResult
+from cograsp_ms.contacts import pairwise_forces
 from cograsp_ms.paths import ROBOT_URDF
 
 PAD_MATERIAL = dict(static_friction=1.0, dynamic_friction=1.0, restitution=0.0)
@@ -195,10 +196,10 @@ class DingoGen3Lite(BaseAgent):
         """(x, y, yaw) of the base in the robot's root frame, shape (num_envs, 3)."""
         return self.robot.get_qpos()[:, :3]
 
-    def is_grasping(self, object: Actor, min_force=0.5, max_angle=85):
-        """Both pads press on `object` with a force pointing into the pad (batched bool)."""
-        l_contact_forces = self.scene.get_pairwise_contact_forces(self.finger1_link, object)
-        r_contact_forces = self.scene.get_pairwise_contact_forces(self.finger2_link, object)
+    def is_grasping(self, object: Actor, min_force=0.5, max_angle=85, pad_forces=None):
+        """Both pads press on `object` with a force pointing into the pad (batched bool);
+        `pad_forces`: the (left, right) pads' contact forces with it, if already read."""
+        l_contact_forces, r_contact_forces = pad_forces or pairwise_forces(self.scene, self.pad_pairs(object))
         lforce = torch.linalg.norm(l_contact_forces, axis=1)
         rforce = torch.linalg.norm(r_contact_forces, axis=1)
         # the left pad opens along its +y, the right pad along its -y
@@ -209,6 +210,10 @@ class DingoGen3Lite(BaseAgent):
         lflag = torch.logical_and(lforce >= min_force, torch.rad2deg(langle) <= max_angle)
         rflag = torch.logical_and(rforce >= min_force, torch.rad2deg(rangle) <= max_angle)
         return torch.logical_and(lflag, rflag)
+
+    def pad_pairs(self, object: Actor) -> list:
+        """(left pad, object), (right pad, object): the contacts `is_grasping` reads."""
+        return [(self.finger1_link, object), (self.finger2_link, object)]
 
     def is_static(self, threshold: float = 0.2, base_threshold: float = 0.05):
         qvel = self.robot.get_qvel()
