@@ -335,14 +335,9 @@ def test_unusable_checkpoints_raise_one_clear_error(tmp_path, toy_run):
 
 
 # ---------------------------------------------------------------- a real dataset
-@pytest.fixture(scope="module")
-def smoke_file(tmp_path_factory):
-    from cograsp_ms.dataset.generate import GenerateOptions, generate
-    from cograsp_ms.dataset.splits import load_split
-
-    path = tmp_path_factory.mktemp("smoke") / "smoke.h5"
-    generate(load_split("smoke"), path, GenerateOptions(workers=1))
-    return path
+@pytest.fixture
+def smoke_file(smoke_dataset):
+    return smoke_dataset[0]
 
 
 def test_train_and_evaluate_on_a_smoke_dataset(smoke_file, tmp_path):

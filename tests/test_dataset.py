@@ -22,14 +22,6 @@ from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.specs import SpecError
 
 
-@pytest.fixture(scope="module")
-def smoke_file(tmp_path_factory):
-    """The smoke split generated once by the pool with 2 workers (read-only for the tests)."""
-    out = tmp_path_factory.mktemp("smoke") / "smoke.h5"
-    summary = generate(load_split("smoke"), out, GenerateOptions(workers=2))
-    return out, summary
-
-
 def test_shipped_splits_have_the_papers_sizes():
     assert len(load_split("train").scenarios) == 576
     assert len(load_split("generalization").scenarios) == 180
@@ -80,27 +72,20 @@ def test_user_split_over_her_own_files(tmp_path):
     assert [s.key() for s in split.scenarios] == ["lab/my_bar/t0/y0of24"]
 
 
-def test_one_hash_for_the_pool_and_a_local_ray_instance(tmp_path):
-    """On the first two smoke scenarios (the two-worker pool's hash on all four is checked
-    by the interruption tests, against the module's file; a Ray cluster's in
-    test_ray_cluster.py)."""
-    split = load_split("smoke")
-    summaries = {}
-    for name, options in {
-        "pool1": GenerateOptions(workers=1, limit=2),
-        "ray2": GenerateOptions(workers=2, use_ray=True, limit=2),
-    }.items():
-        summaries[name] = generate(split, tmp_path / f"{name}.h5", options)
-    hashes = {name: summary["content_sha256"] for name, summary in summaries.items()}
-    assert len(set(hashes.values())) == 1, hashes
+def test_one_hash_for_the_pool_and_a_local_ray_instance(smoke_dataset, tmp_path):
+    """The smoke split on a local Ray instance with two workers gives the two-worker pool's
+    hash (a Ray cluster's is checked in test_ray_cluster.py)."""
+    _, pool = smoke_dataset
+    ray = generate(load_split("smoke"), tmp_path / "ray2.h5", GenerateOptions(workers=2, use_ray=True))
+    assert ray["content_sha256"] == pool["content_sha256"]
     # each labelling process's peak resident memory, as the process measured it
-    assert summaries["pool1"]["label_workers"] == 1 and 50 * 2**20 < summaries["pool1"]["label_worker_peak_rss_bytes"][0] < 2**34
-    assert 1 <= summaries["ray2"]["label_workers"] <= 2
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["pool1.h5", "ray2.h5"]
+    assert pool["label_workers"] == 2 and all(50 * 2**20 < rss < 2**34 for rss in pool["label_worker_peak_rss_bytes"])
+    assert 1 <= ray["label_workers"] <= 2
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ray2.h5"]
 
 
-def test_file_holds_the_schema(smoke_file):
-    path, summary = smoke_file
+def test_file_holds_the_schema(smoke_dataset):
+    path, summary = smoke_dataset
     with h5py.File(path, "r") as f:
         assert f.attrs["format"] == "cograsp-ms-dataset" and f.attrs["split_name"] == "smoke"
         assert f.attrs["content_sha256"] == summary["content_sha256"]
@@ -116,8 +101,8 @@ def test_file_holds_the_schema(smoke_file):
     assert summary["scenarios"] == 4 and summary["feasible"] > 0
 
 
-def test_stored_map_is_the_tasks_observation(smoke_file):
-    path, _ = smoke_file
+def test_stored_map_is_the_tasks_observation(smoke_dataset):
+    path, _ = smoke_dataset
     entry = load_split("smoke").scenarios[2]
     with h5py.File(path, "r") as f:
         stored = f["scenarios"]["000002"]["map"][()]
@@ -138,8 +123,8 @@ def test_stored_map_is_the_tasks_observation(smoke_file):
     assert np.array_equal(stored, seen)
 
 
-def test_torch_dataset_items(smoke_file):
-    path, _ = smoke_file
+def test_torch_dataset_items(smoke_dataset):
+    path, _ = smoke_dataset
     data = ScenarioDataset(path)
     item = data[1]
     assert item["map"].shape == (3, 224, 224) and 0 <= item["map"].min() and item["map"].max() <= 1
@@ -150,8 +135,8 @@ def test_torch_dataset_items(smoke_file):
     assert describe(path)["physical_scenarios"] == 2  # lab_bar at 0, 90, 180, 270 degrees: twins at half turns
 
 
-def test_existing_file_of_another_run_or_corrupt_is_refused(smoke_file, tmp_path):
-    path, _ = smoke_file
+def test_existing_file_of_another_run_or_corrupt_is_refused(smoke_dataset, tmp_path):
+    path, _ = smoke_dataset
     before = path.read_bytes()
     with pytest.raises(SpecError, match="another run .*seed"):
         generate(load_split("smoke"), path, GenerateOptions(seed=3))
@@ -199,10 +184,10 @@ def _gone_within(pids, seconds: float) -> set[int]:
 
 
 @pytest.mark.parametrize("how", ["SIGKILL to the parent alone", "Ctrl-C"])
-def test_an_interrupted_or_killed_run_leaves_no_process_and_resumes_to_the_same_file(smoke_file, tmp_path, how):
+def test_an_interrupted_or_killed_run_leaves_no_process_and_resumes_to_the_same_file(smoke_dataset, tmp_path, how):
     """Its workers and the renderer end within 5 s of a Ctrl-C (exit 130) or of the parent's
     death (SIGKILL, nothing sent to them), and the same command then finishes the file."""
-    _, reference = smoke_file
+    _, reference = smoke_dataset
     out = tmp_path / "run.h5"
     cmd = [str(Path(sys.executable).parent / "cograsp"), "generate", "--split", "smoke", "--out", str(out), "--workers", "2", "--json"]
     victim = subprocess.Popen(
@@ -236,17 +221,19 @@ def test_an_interrupted_or_killed_run_leaves_no_process_and_resumes_to_the_same_
 
 def test_labels_do_not_depend_on_numpys_cpu_dispatch(tmp_path):
     """The content hash must be the same on every x86 machine: numpy picks its SIMD loops
-    (AVX-512 among them, not all correctly rounded) by the CPU, so generate with the
-    machine's own dispatch and with the AVX-512 and AVX2 loops switched off."""
-    hashes = set()
+    (AVX-512 among them, not all correctly rounded) by the CPU, so label a scenario with the
+    machine's own dispatch and with the AVX-512 and AVX2 loops switched off. Candidates,
+    labels and reasons are what numpy computes (the map is rendered by Vulkan), so the
+    label files must be equal byte for byte."""
+    files = []
     for k, disabled in enumerate(("", "X86_V4", "X86_V3 X86_V4")):
         env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": disabled}
-        out = tmp_path / f"dispatch{k}.h5"
-        cmd = [sys.executable, "-m", "cograsp_ms.cli", "generate", "--split", "smoke", "--limit", "1", "--workers", "1", "--out", str(out), "--json"]
+        out = tmp_path / f"dispatch{k}.json"
+        cmd = [sys.executable, "-m", "cograsp_ms.cli", "label", "--scene", "lab", "--object", "lab_bar", "--yaw", "0", "--labels-out", str(out)]
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=env)
         assert done.returncode == 0, done.stderr[-2000:]
-        hashes.add(json.loads(done.stdout.strip().splitlines()[-1])["content_sha256"])
-    assert len(hashes) == 1
+        files.append(out.read_bytes())
+    assert files[0] == files[1] == files[2] and b'"S"' in files[0]
 
 
 def _damaged_copies(source, folder):
@@ -272,11 +259,11 @@ def _damaged_copies(source, folder):
     }
 
 
-def test_damaged_datasets_are_refused_in_one_line_by_every_reader(smoke_file, tmp_path, capsys):
+def test_damaged_datasets_are_refused_in_one_line_by_every_reader(smoke_dataset, tmp_path, capsys):
     from cograsp_ms.cli import main
     from cograsp_ms.paths import ASSET_DIR
 
-    path, reference = smoke_file
+    path, reference = smoke_dataset
     assert main(["dataset-info", str(path), "--verify", "--json"]) == 0
     assert json.loads(capsys.readouterr().out.strip().splitlines()[-1])["verified"] is True
     model = str(ASSET_DIR / "models" / "ce_train_quarter.pt")

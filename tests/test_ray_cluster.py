@@ -15,9 +15,6 @@ from pathlib import Path
 
 import pytest
 
-from cograsp_ms.dataset.generate import GenerateOptions, generate
-from cograsp_ms.dataset.splits import load_split
-
 RAY = str(Path(sys.executable).with_name("ray"))
 COGRASP = [sys.executable, "-m", "cograsp_ms.cli"]
 
@@ -82,10 +79,10 @@ def _label_workers() -> list[int]:
     return [int(pid) for pid in done.stdout.split()]
 
 
-def test_generate_on_a_cluster_survives_a_killed_worker_and_gives_the_pools_hash(cluster, tmp_path):
-    reference = generate(load_split("smoke"), tmp_path / "pool.h5", GenerateOptions(workers=1, limit=1))["content_sha256"]
+def test_generate_on_a_cluster_survives_a_killed_worker_and_gives_the_pools_hash(cluster, smoke_dataset, tmp_path):
+    reference = smoke_dataset[1]["content_sha256"]
     run = subprocess.Popen(
-        [*COGRASP, "generate", "--split", "smoke", "--limit", "1", "--out", str(tmp_path / "ray.h5"), "--ray", cluster, "--json"],
+        [*COGRASP, "generate", "--split", "smoke", "--out", str(tmp_path / "ray.h5"), "--ray", cluster, "--json"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
