@@ -3,18 +3,21 @@
 
 Prints one JSON object: {"scenarios", "pairs", "ms_per_pair_median", "ms_per_pair_p95",
 "seconds_per_scenario_mean", "seconds_per_scenario_p95", "cpu_seconds_per_scenario_mean",
-"cpu_seconds_per_scenario_p95",
-"feasible_fraction", "swinging_pairs", "per_scenario": [...]}; "swinging_pairs" counts the
+"cpu_seconds_per_scenario_p95", "feasible_fraction", "swinging_pairs", "peak_rss_bytes",
+"per_scenario": [...]}; "swinging_pairs" counts the
 feasible ordered pairs only the formation-flexibility refinement found. Time per scenario
 covers candidates, the shared C-space masks, every pair's screening/search and the
 trajectory synthesis and dense verification of every feasible pair; per pair it is divided
 by the m (m - 1) ordered pairs. "cpu_seconds" is the process's CPU time, which other
-processes sharing the core do not inflate as they do the wall time.
+processes sharing the core do not inflate as they do the wall time. "peak_rss_bytes" (per
+scenario: so far) is the process's peak resident memory; "labels_sha256" of a scenario is a
+digest of its labels and reasons, to compare the labels of two versions.
 --clearances OBJECT BASE plans with those clearances (m) instead of the configured ones.
 Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight] [--clearances OBJECT BASE]
 """
 
 import argparse
+import hashlib
 import json
 import time
 from dataclasses import replace
@@ -23,6 +26,7 @@ import numpy as np
 
 from cograsp_ms import specs
 from cograsp_ms.candidates import grasp_candidates
+from cograsp_ms.dataset.record import peak_rss_bytes
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.planner import FAST
 from cograsp_ms.provenance import provenance
@@ -67,6 +71,8 @@ def main():
                 cpu_seconds=round(cpu, 3),
                 ms_per_pair=1000 * seconds / max(pairs, 1),
                 reasons=labels.reasons,
+                labels_sha256=hashlib.sha256(labels.S.tobytes() + labels.codes.tobytes()).hexdigest(),
+                peak_rss_bytes=peak_rss_bytes(),
             )
         )
     per_pair = np.array([r["ms_per_pair"] for r in rows])
@@ -84,6 +90,7 @@ def main():
                 "cpu_seconds_per_scenario_p95": float(np.percentile([r["cpu_seconds"] for r in rows], 95)),
                 "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
                 "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
+                "peak_rss_bytes": peak_rss_bytes(),
                 "per_scenario": rows,
                 "provenance": provenance(planner_config=config, seed=args.seed, tight=args.tight),
             }

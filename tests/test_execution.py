@@ -45,16 +45,15 @@ def assert_succeeded_on_plan(result, phases):
 
 
 @pytest.mark.slow
-def test_planned_pair_carries_the_object_to_the_goal(tmp_path):
-    """A training scene's first feasible pair, filmed small (the lab's carry and its full-size
-    video are the demo's test, tests/test_cli.py)."""
+def test_planned_pair_carries_the_object_to_the_goal():
+    """A training scene's first feasible pair (filmed carries are the demo's test,
+    tests/test_cli.py, and the evaluation's, tests/test_evaluation.py)."""
     scenario = Scenario.load("train_a", "long_bar", 2, 5)
     oracle = FeasibilityOracle(scenario)
     i, j = first_feasible(oracle)
-    result, video = execute_pair(scenario, i, j, video_dir=tmp_path, oracle=oracle, video_size=(320, 192))
+    result, video = execute_pair(scenario, i, j, oracle=oracle)
     assert_succeeded_on_plan(result, phases={"lift", "carry", "lower"})
-    assert 0.35 <= result.reach_min_m and result.reach_max_m <= 0.70
-    assert video is not None and (tmp_path / video.split("/")[-1]).stat().st_size > 10_000
+    assert 0.35 <= result.reach_min_m and result.reach_max_m <= 0.70 and video is None
 
 
 @pytest.mark.slow

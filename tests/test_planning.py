@@ -149,12 +149,21 @@ def test_plan_writes_a_trajectory_file_with_provenance(tmp_path):
     assert json.loads(trajectory.read_text())["provenance"]["pair"] == [0, 7]
 
 
-def test_labels_symmetric_deterministic_and_zero_on_same_handle():
+def test_labels_symmetric_deterministic_independent_of_cache_budgets_and_zero_on_same_handle(monkeypatch):
+    """The second labelling keeps only the newest mask in each cache (a planner's unpacked
+    masks, the process's packed masks and derived fields), so masks are rebuilt when asked
+    again, and must agree with the first."""
+    from cograsp_ms.planning import cspace, planner
+    from cograsp_ms.planning.bounded import BoundedCache
+
     scenario = Scenario.load("lab", "lab_bar", 0, 0)
     first = FeasibilityOracle(scenario).label_all()
+    monkeypatch.setattr(planner, "PLANNER_MASK_BYTES", 0)
+    monkeypatch.setattr(cspace, "_shared_masks", BoundedCache(0))
+    monkeypatch.setattr(cspace, "_shared_derived", BoundedCache(0))
     second = FeasibilityOracle(scenario).label_all()
     S = first.S
-    assert np.array_equal(S, second.S)
+    assert np.array_equal(S, second.S) and np.array_equal(first.codes, second.codes)
     assert np.array_equal(S, S.T)
     assert not S.diagonal().any()
     handles = np.array([c.handle for c in first.candidates])

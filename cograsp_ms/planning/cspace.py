@@ -26,13 +26,13 @@ dataset run builds each mask once rather than once per scenario.
 from __future__ import annotations
 
 import math
-from collections import OrderedDict
 
 import numba
 import numpy as np
 import shapely
 
 from cograsp_ms import robot_model
+from cograsp_ms.planning.bounded import BoundedCache
 from cograsp_ms.planning.collision import FIELD_RES, FIELD_SLACK, FIELD_UNDERSTATES, DistanceField, _separated, body_hits, field_at
 from cograsp_ms.planning.convex_sets import ConvexSet
 from cograsp_ms.planning.lattice import Lattice
@@ -156,28 +156,9 @@ SHARED_DERIVED_BYTES = 1 << 28
 candidate, 60 kB on a training lattice) may take in a process."""
 
 
-class _Bounded:
-    """Least-recently-used entries within a budget of `size(value)` summed."""
-
-    def __init__(self, budget: int, size=lambda value: 1):
-        self.budget, self.size, self.items, self.used = budget, size, OrderedDict(), 0
-
-    def get(self, key):
-        value = self.items.pop(key, None)
-        if value is not None:
-            self.items[key] = value
-        return value
-
-    def put(self, key, value) -> None:
-        self.items[key] = value
-        self.used += self.size(value)
-        while self.used > self.budget and len(self.items) > 1:
-            self.used -= self.size(self.items.popitem(last=False)[1])
-
-
-_shared_spaces = _Bounded(SHARED_SPACES)
-_shared_masks = _Bounded(SHARED_MASK_BYTES, lambda packed: packed.nbytes)
-_shared_derived = _Bounded(SHARED_DERIVED_BYTES, lambda value: value.nbytes)
+_shared_spaces = BoundedCache(SHARED_SPACES, lambda space: 1)
+_shared_masks = BoundedCache(SHARED_MASK_BYTES)
+_shared_derived = BoundedCache(SHARED_DERIVED_BYTES)
 
 
 def offset_key(offset) -> tuple[float, float, float]:

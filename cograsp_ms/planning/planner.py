@@ -71,6 +71,7 @@ from scipy import ndimage
 from cograsp_ms import robot_model
 from cograsp_ms.candidates import Candidate
 from cograsp_ms.planning.bezier import through_waypoints
+from cograsp_ms.planning.bounded import BoundedCache
 from cograsp_ms.planning.collision import collides, first_collision, first_outside
 from cograsp_ms.planning.cspace import FormationSpace, offset_key
 from cograsp_ms.planning.formation import compose, relative_pose, swung, transform_points
@@ -130,6 +131,10 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
+PLANNER_MASK_BYTES = 512 << 20
+"""Memory one planner's unpacked masks (candidates' mode stacks and their 2x poolings) may
+take; one evicted is unpacked again from the shared packed masks (cspace.py) or rebuilt. A
+training lattice's stack is 4.5 MB (every candidate's fits), a fallback lattice's 36 MB."""
 FALLBACK_WINDOW = 1.5
 """The fallback lattice is finer for object positions within this of the start (m, in x
 and y): where bases start wedged between tables and walls (a base may have to squeeze
@@ -174,9 +179,8 @@ class TransportPlanner:
         self.betas = np.unique(np.deg2rad(np.append(config.swing_deg, 0.0)))
         self.unswung = int(np.flatnonzero(self.betas == 0.0)[0])
         self.swing_costs = config.swing_weight * robot_model.GRASP_RADIUS * np.diff(self.betas)
-        self._masks: dict[int, np.ndarray] = {}
-        self._modes: dict[int, np.ndarray] = {}
-        self._coarse: dict = {}
+        self._unpacked = BoundedCache(PLANNER_MASK_BYTES)
+        """Candidates' masks and mode stacks, unpacked, and their 2x poolings."""
         self._heuristics: dict = {}
         self._leaves: dict = {}
         self._single: dict[int, bool] = {}
@@ -223,13 +227,19 @@ class TransportPlanner:
 
     def mask(self, i: int) -> np.ndarray:
         """Object poses at which candidate i's unswung base (and the object) are clear."""
-        if i not in self._masks:
-            self._masks[i] = self.space.base_mask(self.offsets[i])
-        return self._masks[i]
+        stack = self._unpacked.get(("modes", i))
+        if stack is not None:
+            return stack[self.unswung]
+        mask = self._unpacked.get(("mask", i))
+        if mask is None:
+            mask = self.space.base_mask(self.offsets[i])
+            self._unpacked.put(("mask", i), mask)
+        return mask
 
     def modes(self, i: int) -> np.ndarray:
         """(K, T, Y, X): candidate i's mask in each swing mode (zeros where unusable)."""
-        if i not in self._modes:
+        stack = self._unpacked.get(("modes", i))
+        if stack is None:
             usable = usable_modes(self.scenario.carried_outline, self.offsets[i], self.grasp_local[i], self.betas)
             stack = np.zeros((len(self.betas), *self.lattice.shape), dtype=np.uint8)
             for k, beta in enumerate(self.betas):
@@ -237,18 +247,20 @@ class TransportPlanner:
                     stack[k] = self.mask(i)
                 elif usable[k]:
                     stack[k] = self.space.base_mask(swung(self.offsets[i], self.grasp_local[i], beta))
-            self._modes[i] = stack
-            self._masks[i] = stack[self.unswung]  # share the memory
-        return self._modes[i]
+            self._unpacked.pop(("mask", i))  # the stack holds it
+            self._unpacked.put(("modes", i), stack)
+        return stack
 
     def _stack(self, i: int | None, flexible: bool, coarse: bool = False) -> np.ndarray:
         """Candidate i's mode stack (one layer if rigid; the object's mask for None), on
         the lattice or its 2x pooling."""
         if coarse:
-            key = (i, flexible and i is not None)
-            if key not in self._coarse:
-                self._coarse[key] = _pooled(self._stack(i, flexible))
-            return self._coarse[key]
+            key = ("coarse", i, flexible and i is not None)
+            pooled = self._unpacked.get(key)
+            if pooled is None:
+                pooled = _pooled(self._stack(i, flexible))
+                self._unpacked.put(key, pooled)
+            return pooled
         if i is None:
             return self.space.object_free[None]
         return self.modes(i) if flexible else self.mask(i)[None]
