@@ -145,7 +145,7 @@ offsets that differ only by floating-point noise (the same candidate at another 
 one mask, whichever scenario builds it first."""
 SHARED_SPACES = 4
 """Shared spaces a process keeps: a scene and object's, and its fallback lattices'."""
-SHARED_MASK_BYTES = 1 << 30
+SHARED_MASK_BYTES = 512 << 20
 """Memory the base masks of all shared spaces of a process may take, packed 8 to a byte
 (a training scene's mask packs to 0.2 MB, a fallback lattice's to about 1.5 MB); the least
 recently used go first."""

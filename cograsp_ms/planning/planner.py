@@ -131,10 +131,11 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
-PLANNER_MASK_BYTES = 512 << 20
-"""Memory one planner's unpacked masks (candidates' mode stacks and their 2x poolings) may
-take; one evicted is unpacked again from the shared packed masks (cspace.py) or rebuilt. A
-training lattice's stack is 4.5 MB (every candidate's fits), a fallback lattice's 36 MB."""
+PLANNER_MASK_BYTES = 768 << 20
+"""Memory a planner's unpacked masks (candidates' mode stacks and their 2x poolings), its
+fallback planners' included, may take; one evicted is unpacked again from the shared packed
+masks (cspace.py) or rebuilt. A training lattice's stack is 4.5 MB (every candidate's fits),
+a fallback lattice's 36 MB (about twenty fit)."""
 FALLBACK_WINDOW = 1.5
 """The fallback lattice is finer for object positions within this of the start (m, in x
 and y): where bases start wedged between tables and walls (a base may have to squeeze
@@ -179,8 +180,10 @@ class TransportPlanner:
         self.betas = np.unique(np.deg2rad(np.append(config.swing_deg, 0.0)))
         self.unswung = int(np.flatnonzero(self.betas == 0.0)[0])
         self.swing_costs = config.swing_weight * robot_model.GRASP_RADIUS * np.diff(self.betas)
-        self._unpacked = BoundedCache(PLANNER_MASK_BYTES)
-        """Candidates' masks and mode stacks, unpacked, and their 2x poolings."""
+        self._unpacked = BoundedCache(PLANNER_MASK_BYTES) if parent is None else parent._unpacked
+        """Candidates' masks and mode stacks, unpacked, and their 2x poolings: one budget for a
+        planner and its fallbacks, their keys told apart by `_level`."""
+        self._level = (config.refine, None if window is None else tuple((w.start, w.stop) for w in window))
         self._heuristics: dict = {}
         self._leaves: dict = {}
         self._single: dict[int, bool] = {}
@@ -227,18 +230,18 @@ class TransportPlanner:
 
     def mask(self, i: int) -> np.ndarray:
         """Object poses at which candidate i's unswung base (and the object) are clear."""
-        stack = self._unpacked.get(("modes", i))
+        stack = self._unpacked.get((self._level, "modes", i))
         if stack is not None:
             return stack[self.unswung]
-        mask = self._unpacked.get(("mask", i))
+        mask = self._unpacked.get((self._level, "mask", i))
         if mask is None:
             mask = self.space.base_mask(self.offsets[i])
-            self._unpacked.put(("mask", i), mask)
+            self._unpacked.put((self._level, "mask", i), mask)
         return mask
 
     def modes(self, i: int) -> np.ndarray:
         """(K, T, Y, X): candidate i's mask in each swing mode (zeros where unusable)."""
-        stack = self._unpacked.get(("modes", i))
+        stack = self._unpacked.get((self._level, "modes", i))
         if stack is None:
             usable = usable_modes(self.scenario.carried_outline, self.offsets[i], self.grasp_local[i], self.betas)
             stack = np.zeros((len(self.betas), *self.lattice.shape), dtype=np.uint8)
@@ -247,15 +250,15 @@ class TransportPlanner:
                     stack[k] = self.mask(i)
                 elif usable[k]:
                     stack[k] = self.space.base_mask(swung(self.offsets[i], self.grasp_local[i], beta))
-            self._unpacked.pop(("mask", i))  # the stack holds it
-            self._unpacked.put(("modes", i), stack)
+            self._unpacked.pop((self._level, "mask", i))  # the stack holds it
+            self._unpacked.put((self._level, "modes", i), stack)
         return stack
 
     def _stack(self, i: int | None, flexible: bool, coarse: bool = False) -> np.ndarray:
         """Candidate i's mode stack (one layer if rigid; the object's mask for None), on
         the lattice or its 2x pooling."""
         if coarse:
-            key = ("coarse", i, flexible and i is not None)
+            key = (self._level, "coarse", i, flexible and i is not None)
             pooled = self._unpacked.get(key)
             if pooled is None:
                 pooled = _pooled(self._stack(i, flexible))
