@@ -110,6 +110,7 @@ def video_fps(text: str) -> int:
 def add_video_arguments(parser: argparse.ArgumentParser) -> None:
     """--video-size WxH and --video-fps N: rendering on the CPU costs by the pixel and by the frame."""
     from cograsp_ms.recording import VIDEO_FPS, VIDEO_SIZE
+    from cograsp_ms.sim_settings import CONTROL_FREQ
 
     parser.add_argument(
         "--video-size", type=video_size, default=VIDEO_SIZE, metavar="WxH", help=f"video resolution (default {VIDEO_SIZE[0]}x{VIDEO_SIZE[1]})"
@@ -119,7 +120,7 @@ def add_video_arguments(parser: argparse.ArgumentParser) -> None:
         type=video_fps,
         default=VIDEO_FPS,
         metavar="N",
-        help=f"frames per second, a divisor of the 20 Hz control rate (default {VIDEO_FPS})",
+        help=f"frames per second, a divisor of the {CONTROL_FREQ} Hz control rate (default {VIDEO_FPS})",
     )
 
 

@@ -184,10 +184,7 @@ class CoGraspTransportEnv(BaseEnv):
         pairs += [(self.object, self.walls)] + [(a.base_link, other) for a in agents for other in (self.walls, self.tables)]
         forces = pairwise_forces(self.scene, pairs)
         grasped = [a.is_grasping(self.object, pad_forces=forces[2 * k : 2 * k + 2]) for k, a in enumerate(agents)]
-        touching = [torch.linalg.norm(f, axis=1) > COLLISION_FORCE for f in forces[2 * len(agents) :]]
-        wall_collision = touching[0]
-        for k in range(len(agents)):
-            wall_collision |= touching[1 + 2 * k] | touching[2 + 2 * k]
+        wall_collision = torch.stack([torch.linalg.norm(f, axis=1) > COLLISION_FORCE for f in forces[2 * len(agents) :]]).any(dim=0)
         upright = up >= self.upright_cos
         lifted = pose.p[:, 2] > self.scenario.rest_height + 0.05
         object_at_goal = dist <= self.goal_tolerance

@@ -34,7 +34,3 @@ class BoundedCache:
         value = self.items.pop(key, None)
         if value is not None:
             self.used -= self.size(value)
-
-    def clear(self) -> None:
-        self.items.clear()
-        self.used = 0
