@@ -3,7 +3,6 @@ kill -9, the stored map equals the task's observation, bad inputs."""
 
 import json
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -200,9 +199,10 @@ def test_an_interrupted_or_killed_run_leaves_no_process_and_resumes_to_the_same_
     )
     journal = tmp_path / "run.h5.partial"
     deadline = time.monotonic() + 300
+    # Killed as the first record lands: the maps come last and the smoke's four records land
+    # within about 1.5 s of each other, so any later moment can be after the run's end.
     while victim.poll() is None and not list(journal.glob("*.npz")) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    time.sleep(random.Random(os.getpid()).uniform(0.0, 2.0))
+        time.sleep(0.02)
     workers = _descendants(victim.pid)
     assert len(workers) >= 3 and victim.poll() is None  # two labellers and the renderer, mid-run
     if how == "Ctrl-C":
