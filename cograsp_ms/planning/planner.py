@@ -21,12 +21,14 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    candidate that fails alone is tried again on the lattice twice as fine everywhere
    (`fine`): there a centimetre of the lattice's coarseness can decide.
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
-   first on a 2x coarser lattice whose cells are free if any of their eight fine cells
-   is (optimistic, so "no coarse path" proves "no fine path" and ends most infeasible
-   pairs at an eighth of the cost), then on the fine lattice. Its heuristic is the exact
+   once a path is known to exist: first on a 2x coarser lattice whose cells are free if
+   any of their eight fine cells is (optimistic, so "no coarse path" proves "no fine path"
+   and ends most infeasible pairs at an eighth of the cost), then on the lattice itself,
+   by a depth-first flood over the same states (search.reachable), which proves "no path"
+   at a constant cost a state where A* orders every reachable state by cost; single
+   robots, whose paths are never used, only get the flood. A*'s heuristic is the exact
    cost-to-go of relaxations computed once (the object alone; each base alone in the
-   plane), so it heads for the door instead of flooding the room (search.py); searches
-   whose path is never used (single robots, the coarse pre-check) weigh it by GREED. The search
+   plane), so it heads for the door instead of flooding the room (search.py). The search
    leaves the exact start pose for the nearest lattice cell that the object and both
    bases reach in a straight, dense-checked move (bases start 2 cm from their table).
 4. Convex regions seeded automatically along the path (regions.py): free axis-aligned
@@ -78,7 +80,7 @@ from cograsp_ms.planning.formation import compose, relative_pose, swung, transfo
 from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.regions import grow_boxes
-from cograsp_ms.planning.search import GREED, Workspace, astar, cost_to_go, decode
+from cograsp_ms.planning.search import Workspace, astar, cost_to_go, decode, reachable
 from cograsp_ms.planning.statics import can_hold
 from cograsp_ms.planning.swing import compatible_modes, usable_modes
 from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN
@@ -353,38 +355,46 @@ class TransportPlanner:
                 return cell
         return None
 
-    def _search(
-        self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False, stack_b=None, any_path: bool = False
-    ) -> np.ndarray:
-        """A* states from `cell` with both bases unswung, for candidates a and b (None: the
-        object alone) on the lattice or its 2x pooling; `stack_b` replaces b's masks. With
-        `any_path` only whether there is a path matters, not its cost (search.GREED)."""
-        lat, k = self.lattice, 2 if coarse else 1
+    def _search_args(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stack_b) -> tuple:
+        """The arguments `astar` and `reachable` share, for candidates a and b (None: the
+        object alone) from `cell` with both bases unswung, on the lattice or its 2x pooling;
+        `stack_b` replaces b's masks."""
+        k = 2 if coarse else 1
         stack_a = self._stack(a, flexible, coarse)
         stack_b = self._stack(b, flexible, coarse) if stack_b is None else stack_b
         start = [min(c // k, n - 1) for c, n in zip(cell, stack_a.shape[1:])]
         start += [self._start_layer(stack_a), self._start_layer(stack_b)]
         h_plane = np.maximum(self._plane_heuristic(a, flexible, coarse), self._plane_heuristic(b, flexible, coarse))
         epoch = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size)
-        w = self._workspace
+        return stack_a, stack_b, allowed, np.array(start), self._cell_heuristic(coarse), h_plane, epoch
+
+    def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, stack_b=None) -> np.ndarray:
+        """A* states of a cheapest path (search.astar) on the lattice; empty if there is none."""
+        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, False, stack_b)
+        lat, w = self.lattice, self._workspace
         return astar(
             stack_a,
             stack_b,
             allowed,
             self.swing_costs,
             self.swing_costs,
-            np.array(start),
-            self._cell_heuristic(coarse),
+            start,
+            h_cell,
             h_plane,
-            k * lat.step,
-            k * lat.yaw_step,
+            lat.step,
+            lat.yaw_step,
             self.config.yaw_radius,
-            GREED if any_path else 1.0,
             w.g,
             w.move,
             w.stamp,
             epoch,
         )
+
+    def _reaches(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False) -> bool:
+        """Is there a path at all (search.reachable: the answer `_search` would give, without
+        ordering the states by cost)? On the 2x pooling, no path proves none on the lattice."""
+        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, coarse, None)
+        return reachable(stack_a, stack_b, allowed, start, h_cell, h_plane, self._workspace.stamp, epoch)
 
     def single_feasible(self, i: int) -> bool:
         """Can candidate i's base, attached alone to the object (swinging if it must), carry
@@ -404,7 +414,7 @@ class TransportPlanner:
         for flexible in kinds if self.config.fallback_refine > 1 else kinds[-1:]:
             cell = self._start_cell((i,), [self._stack(None, False), self._stack(i, flexible)])
             allowed = np.ones((len(self._stack(i, flexible)), 1), dtype=np.uint8)
-            if cell is not None and all(len(self._search(i, None, flexible, allowed, cell, coarse, any_path=True)) > 0 for coarse in (True, False)):
+            if cell is not None and self._reaches(i, None, flexible, allowed, cell):
                 if flexible:
                     self._swings_alone.add(i)
                 return True
@@ -442,7 +452,7 @@ class TransportPlanner:
     @cached_property
     def _object_reaches_goal(self) -> bool:
         cell = self._start_cell((), [self._stack(None, False)])
-        return cell is not None and len(self._search(None, None, False, _RIGID, cell, any_path=True)) > 0
+        return cell is not None and self._reaches(None, None, False, _RIGID, cell)
 
     @cached_property
     def _footprints(self) -> list:
@@ -522,7 +532,7 @@ class TransportPlanner:
         cell = self._start_cell((i, j), [free[None], stack_a, stack_b])
         if cell is None:
             return None, Reason.NO_PATH
-        if len(self._search(i, j, flexible, allowed, cell, coarse=True, any_path=True)) == 0:
+        if not (self._reaches(i, j, flexible, allowed, cell, coarse=True) and self._reaches(i, j, flexible, allowed, cell)):
             return None, Reason.NO_PATH
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):

@@ -16,10 +16,16 @@ and mode, one small Dijkstra per candidate); the larger of them. Both are consis
 follow the walls and doors instead of the straight line (a search that must leave its
 room through a door no longer floods the room first, nor one that must turn the object
 to pass it), and a start they cannot reach ends the search at
-once. A search that only asks whether a path exists weighs the heuristic by GREED: the
-answer is the same (the search is complete), found sooner. The search's arrays live in a
-`Workspace` reused across searches: stamps mark the states a search has touched, so
-nothing of the size of the state space is cleared or allocated per search.
+once. The search's arrays live in a `Workspace` reused across searches: stamps mark the
+states a search has touched, so nothing of the size of the state space is cleared or
+allocated per search.
+
+Whether a path exists at all (a single robot's pruning, a pair's pre-checks) is asked far
+more often than for a path, and in tight scenes the answer is mostly no, which A* can only
+give after ordering every reachable state through its heap. `reachable` answers over the
+same states, moves and goal test with a depth-first flood instead: constant work a state,
+and, as it takes the neighbour nearest the goal (by the same heuristic) first, about as
+quick as a greedy search where there is a path.
 """
 
 from __future__ import annotations
@@ -37,11 +43,6 @@ _START = 255
 _TIE = 1e-6
 """Among states of (nearly) equal f, the one nearer the goal is expanded first: many
 orders of the same moves cost the same, and the search need not try them all."""
-GREED = 4.0
-"""Weight on the heuristic for a search that only asks whether a path exists (a single
-robot's, the coarse pre-check's): it still exhausts the reachable states before it says
-no (states the exact relaxation cannot get to the goal are the only ones pruned), but
-heads for the goal instead of proving each state's cheapest cost first."""
 
 
 class Workspace:
@@ -102,6 +103,13 @@ def _pop(keys, vals, size):
         vals[i], vals[smallest] = vals[smallest], vals[i]
         i = smallest
     return key, val, size
+
+
+@numba.njit(cache=True)
+def _grown_stack(stack):
+    bigger = np.empty(2 * stack.shape[0], dtype=np.int64)
+    bigger[: stack.shape[0]] = stack
+    return bigger
 
 
 @numba.njit(cache=True)
@@ -169,7 +177,7 @@ def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_ra
 
 
 @numba.njit(cache=True)
-def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, step, yaw_step, yaw_radius, greed, g, move, stamp, epoch):
+def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, step, yaw_step, yaw_radius, g, move, stamp, epoch):
     """Flat state indices of a path from `start` (t, iy, ix, mode_a, mode_b) to a goal
     cell, or an empty array. `modes_a`/`modes_b` (K, T, Y, X) are the robots' per-mode
     masks, each within the object's own (cspace.py builds every base mask from the
@@ -177,9 +185,8 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
     mode pairs that keep the bases apart, `swing_a[m]`/`swing_b[m]` the cost of swinging
     between modes m and m + 1; the heuristic is the larger of `h_cell` (T, Y, X) and
     `h_plane` (Y, X), lower bounds on the cost to go, `h_plane` a planar distance to the
-    goal disc (0 on its cells, which end the search); `greed` weighs the heuristic (1: a
-    cheapest path; GREED: any path); `g`, `move`, `stamp` and `epoch` come from a
-    Workspace. A state index is
+    goal disc (0 on its cells, which end the search); `g`, `move`, `stamp` and `epoch`
+    come from a Workspace. A state index is
     ((mode_a * Kb + mode_b) * T + t) * Y * X + iy * X + ix."""
     ka, nt, ny, nx = modes_a.shape
     kb = modes_b.shape[0]
@@ -198,7 +205,7 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
     s = ((a0 * kb + b0) * nt + t0) * plane + y0i * nx + x0i
     g[s], move[s], stamp[s] = 0.0, _START, seen
     size = _push(keys, vals, 0, h0, s)
-    weight = greed * (1.0 + _TIE)
+    weight = 1.0 + _TIE
     diagonal = step * 1.41421356
     costs = np.array(
         [step, step, step, step, diagonal, diagonal, diagonal, diagonal, yaw_radius * yaw_step, yaw_radius * yaw_step, 0.0, 0.0, 0.0, 0.0]
@@ -238,6 +245,64 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
                     keys, vals = _grown(keys, vals)
                 size = _push(keys, vals, size, cand + h * weight, nxt)
     return empty
+
+
+@numba.njit(cache=True)
+def reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, stamp, epoch):
+    """Does `astar` with these arguments find a path? The same states (those the heuristic
+    can get to the goal), moves and goal test, visited depth first, each once: a state's
+    free neighbours are marked when seen and the one with the smallest heuristic is taken
+    next. `stamp` and `epoch` come from a Workspace (stamp 2 * epoch marks a seen state)."""
+    ka, nt, ny, nx = modes_a.shape
+    kb = modes_b.shape[0]
+    plane = ny * nx
+    layer = nt * plane
+    seen = np.uint16(2 * epoch)
+    t0, y0i, x0i, a0, b0 = start
+    if not (modes_a[a0, t0, y0i, x0i] and modes_b[b0, t0, y0i, x0i] and allowed[a0, b0]):
+        return False
+    if not np.isfinite(max(h_cell[t0, y0i, x0i], h_plane[y0i, x0i])):
+        return False
+    stack = np.empty(1 << 16, dtype=np.int64)
+    s = ((a0 * kb + b0) * nt + t0) * plane + y0i * nx + x0i
+    stamp[s], stack[0], size = seen, s, 1
+    found = np.empty(14, dtype=np.int64)
+    found_h = np.empty(14)
+    while size > 0:
+        size -= 1
+        cur = stack[size]
+        pair = cur // layer
+        ma, mb = pair // kb, pair % kb
+        t = (cur // plane) % nt
+        iy = (cur // nx) % ny
+        ix = cur % nx
+        if h_plane[iy, ix] == 0.0:
+            return True
+        n = 0
+        for k in range(14):
+            jx, jy, jt, ja, jb = ix + _DX[k], iy + _DY[k], (t + _DT[k]) % nt, ma + _DA[k], mb + _DB[k]
+            if jx < 0 or jy < 0 or jx >= nx or jy >= ny or ja < 0 or jb < 0 or ja >= ka or jb >= kb:
+                continue
+            nxt = ((ja * kb + jb) * nt + jt) * plane + jy * nx + jx
+            if stamp[nxt] == seen or not (modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
+                continue
+            h = max(h_cell[jt, jy, jx], h_plane[jy, jx])
+            if not np.isfinite(h):
+                continue
+            stamp[nxt] = seen
+            # insertion by decreasing heuristic: the nearest to the goal is pushed last, taken first
+            m = n
+            while m > 0 and found_h[m - 1] < h:
+                found[m], found_h[m] = found[m - 1], found_h[m - 1]
+                m -= 1
+            found[m], found_h[m] = nxt, h
+            n += 1
+        if size + n > stack.shape[0]:
+            stack = _grown_stack(stack)
+        for m in range(n):
+            stack[size] = found[m]
+            size += 1
+    return False
 
 
 @numba.njit(cache=True)
