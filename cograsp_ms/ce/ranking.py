@@ -13,6 +13,8 @@ returned; ties go to the smaller indices, so a ranking is reproducible.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 import torch
 
@@ -23,23 +25,58 @@ def pair_scores(A, score: str = "mean") -> tuple[np.ndarray, np.ndarray, np.ndar
     """(i, j, score) of every unordered pair i < j of different handles."""
     A = np.asarray(A, dtype=float)
     i, j = np.triu_indices(len(A), 1)
-    s = PAIR_SCORES[score](A[i, j], A[j, i])
+    s = PAIR_SCORES[score](A, A.T).ravel().take(i * len(A) + j)
     keep = np.isfinite(s)
     return i[keep], j[keep], s[keep]
 
 
-def ranked_pairs(A, k: int | None = None, score: str = "mean") -> list[tuple[int, int]]:
+def best_first(s: np.ndarray) -> np.ndarray:
+    """The order of scores `s` from the highest, ties in index order: what a stable sort
+    gives, by the (several times faster) unstable one when no two scores are equal."""
+    order = np.argsort(-s)
+    ranked = s[order]
+    if len(s) > 1 and not (ranked[1:] != ranked[:-1]).all():
+        return np.argsort(-s, kind="stable")
+    return order
+
+
+class RankedPairs(Sequence):
+    """Pairs (centre, context), best first, as ranked_pairs orders them; a pair becomes a
+    tuple only when it is read (a caller mostly reads the first few of m^2 / 2)."""
+
+    def __init__(self, first: np.ndarray, second: np.ndarray):
+        self._first, self._second = first, second
+
+    def __len__(self) -> int:
+        return len(self._first)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return list(zip(self._first[k].tolist(), self._second[k].tolist()))
+        return int(self._first[k]), int(self._second[k])
+
+    def __iter__(self):
+        return zip(self._first.tolist(), self._second.tolist())
+
+    def __eq__(self, other) -> bool:
+        return isinstance(other, Sequence) and list(self) == list(other)
+
+    def __repr__(self) -> str:
+        return f"RankedPairs({self[:5]}{', ...' if len(self) > 5 else ''}; {len(self)} pairs)"
+
+
+def ranked_pairs(A, k: int | None = None, score: str = "mean") -> RankedPairs:
     A = np.asarray(A, dtype=float)
     i, j, s = pair_scores(A, score)
     if k is not None and k < len(s):
         keep = s >= -np.partition(-s, k - 1)[k - 1]  # every pair tied with the k-th stays, so ties break by index below
         i, j, s = i[keep], j[keep], s[keep]
-    order = np.argsort(-s, kind="stable")[:k]  # pairs come in (i, j) order, so ties go to the smaller indices
+    order = best_first(s)[:k]  # pairs come in (i, j) order, so ties go to the smaller indices
     i, j = i[order], j[order]
     flip = A[i, j] < A[j, i]
-    return list(zip(np.where(flip, j, i).tolist(), np.where(flip, i, j).tolist()))
+    return RankedPairs(np.where(flip, j, i), np.where(flip, i, j))
 
 
-def rank(model, image: torch.Tensor, V: torch.Tensor, G: torch.Tensor, handle: torch.Tensor, k: int | None = None) -> list[tuple[int, int]]:
+def rank(model, image: torch.Tensor, V: torch.Tensor, G: torch.Tensor, handle: torch.Tensor, k: int | None = None) -> RankedPairs:
     """The model's pairs for a scenario, best first (all of them, or the best k)."""
     return ranked_pairs(model.affinity(image, V, G, handle).numpy(), k)
