@@ -14,7 +14,6 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-import trimesh
 from shapely.geometry import Polygon
 
 from cograsp_ms.writing import write_text_atomic
@@ -64,6 +63,8 @@ def prism_mesh_file(shape: Polygon, height: float) -> str:
     key = hashlib.sha1(np.round(np.array(shape.exterior.coords), 6).tobytes() + repr(round(height, 6)).encode()).hexdigest()[:16]
     out = _CACHE / f"prism_{key}.obj"
     if not out.exists():
+        import trimesh  # 0.8 s to import: only the simulator's meshes need it, not the planner's convex pieces
+
         triangles = [np.array(t.exterior.coords[:3]) for t in shapely.constrained_delaunay_triangles(shape).geoms]
         vertices, faces = np.unique(np.concatenate(triangles).round(9), axis=0, return_inverse=True)
         faces = faces.reshape(-1, 3)
