@@ -225,17 +225,21 @@ def wait_until_loaded(run: subprocess.Popen, library: str) -> None:
         time.sleep(0.005)
 
 
-@pytest.mark.parametrize("moment", ["_multiarray_umath", "_ckdtree", 1.0, 3.0])
-def test_ctrl_c_prints_one_line_and_exits_130(tmp_path, moment):
+LABELLING = ["label", "--scene", "eval", "--object", "asym_panel", "--labels-out"]
+EXECUTING = ["execute", *LAB, "--pair", "0", "7"]
+
+
+@pytest.mark.parametrize("command, moment", [(LABELLING, "_multiarray_umath"), (EXECUTING, "_ckdtree"), (LABELLING, 1.0), (LABELLING, 3.0)])
+def test_ctrl_c_prints_one_line_and_exits_130(tmp_path, command, moment):
     """From the start-up on: while the console script imports numpy's compiled core (where a
-    KeyboardInterrupt becomes an ImportError), while trimesh imports scipy.spatial (inside an
-    `except BaseException`, which swallowed it: the run went on), at 1 s and 3 s (loading,
-    planning or labelling, which takes a minute)."""
-    labels = tmp_path / "labels.json"
+    KeyboardInterrupt becomes an ImportError), while the simulator's imports bring in trimesh,
+    which imports scipy.spatial inside an `except BaseException` (it swallowed the interrupt:
+    the run went on), at 1 s and 3 s (loading, planning or labelling, which takes a minute)."""
+    args = [*command, str(tmp_path / "labels.json")] if command is LABELLING else command
     # a user's terminal delivers Ctrl-C to a process that has the default SIGINT action; a
     # suite started in the background of a non-interactive shell would pass on SIG_IGN
     run = subprocess.Popen(
-        [CLI, "label", "--scene", "eval", "--object", "asym_panel", "--labels-out", str(labels)],
+        [CLI, *args],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
@@ -243,11 +247,12 @@ def test_ctrl_c_prints_one_line_and_exits_130(tmp_path, moment):
     )
     if isinstance(moment, str):
         wait_until_loaded(run, moment)
+        assert run.poll() is None, f"cograsp {command[0]} never loaded {moment}"
     else:
         time.sleep(moment)
     run.send_signal(signal.SIGINT)
     _, err = run.communicate(timeout=300)  # the signal is handled when the running compiled kernel returns (seconds; more on a loaded machine)
-    assert run.returncode == 130 and err.strip() == "cograsp label: interrupted", err
+    assert run.returncode == 130 and err.strip() == f"cograsp {command[0]}: interrupted", err
     assert listing(tmp_path) == []
 
 
