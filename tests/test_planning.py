@@ -159,6 +159,7 @@ def test_labels_symmetric_deterministic_independent_of_cache_budgets_and_zero_on
     scenario = Scenario.load("lab", "lab_bar", 0, 0)
     first = FeasibilityOracle(scenario).label_all()
     monkeypatch.setattr(planner, "PLANNER_MASK_BYTES", 0)
+    monkeypatch.setattr(planner, "PLANNER_POOLED_BYTES", 0)
     monkeypatch.setattr(cspace, "_shared_masks", BoundedCache(0))
     monkeypatch.setattr(cspace, "_shared_derived", BoundedCache(0))
     second = FeasibilityOracle(scenario).label_all()

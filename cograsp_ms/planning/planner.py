@@ -133,11 +133,15 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
-PLANNER_MASK_BYTES = 768 << 20
-"""Memory a planner's unpacked masks (candidates' mode stacks and their 2x poolings), its
-fallback planners' included, may take; one evicted is unpacked again from the shared packed
-masks (cspace.py) or rebuilt. A training lattice's stack is 4.5 MB (every candidate's fits),
-a fallback lattice's 36 MB (about twenty fit)."""
+PLANNER_MASK_BYTES = 512 << 20
+"""Memory a planner's unpacked masks (candidates' mode stacks), its fallback planners'
+included, may take; one evicted is unpacked again from the shared packed masks (cspace.py)
+or rebuilt. A training lattice's stack is 4.5 MB (every candidate's fits), a fallback
+lattice's 36 MB (about fourteen fit)."""
+PLANNER_POOLED_BYTES = 256 << 20
+"""Memory the 2x poolings of those stacks may take, apart: a pair's first test reads only
+them (an eighth of a stack: a fallback lattice's every candidate's fit in a tight scene),
+so the stacks are needed only by the pairs it lets through."""
 FALLBACK_WINDOW = 1.5
 """The fallback lattice is finer for object positions within this of the start (m, in x
 and y): where bases start wedged between tables and walls (a base may have to squeeze
@@ -183,11 +187,12 @@ class TransportPlanner:
         self.unswung = int(np.flatnonzero(self.betas == 0.0)[0])
         self.swing_costs = config.swing_weight * robot_model.GRASP_RADIUS * np.diff(self.betas)
         self._unpacked = BoundedCache(PLANNER_MASK_BYTES) if parent is None else parent._unpacked
-        """Candidates' masks and mode stacks, unpacked, and their 2x poolings: one budget for a
-        planner and its fallbacks, their keys told apart by `_level`."""
+        self._pooled = BoundedCache(PLANNER_POOLED_BYTES) if parent is None else parent._pooled
+        """Candidates' masks and mode stacks, unpacked, and (apart) their 2x poolings: one
+        budget each for a planner and its fallbacks, their keys told apart by `_level`."""
         self._level = (config.refine, None if window is None else tuple((w.start, w.stop) for w in window))
         self._heuristics: dict = {}
-        self._leaves: dict = {}
+        self._start_options: dict = {}
         self._single: dict[int, bool] = {}
         self._handed: dict[int, str] = {}
         """Candidates handed (with all their pairs) to a fallback planner: its attribute name."""
@@ -260,11 +265,11 @@ class TransportPlanner:
         """Candidate i's mode stack (one layer if rigid; the object's mask for None), on
         the lattice or its 2x pooling."""
         if coarse:
-            key = (self._level, "coarse", i, flexible and i is not None)
-            pooled = self._unpacked.get(key)
+            key = (self._level, i, flexible and i is not None)
+            pooled = self._pooled.get(key)
             if pooled is None:
                 pooled = _pooled(self._stack(i, flexible))
-                self._unpacked.put(key, pooled)
+                self._pooled.put(key, pooled)
             return pooled
         if i is None:
             return self.space.object_free[None]
@@ -324,12 +329,17 @@ class TransportPlanner:
                         corners.append(((ix - fx) ** 2 + (iy - fy) ** 2 + (t - ft) ** 2, (t % lat.n_yaw, iy, ix)))
         return [cell for _, cell in sorted(set(corners))]
 
-    def _leaves_start(self, i: int | None) -> list[bool]:
-        """Per start corner: the straight move from the exact start pose to that cell keeps
-        the object (None) or candidate i's unswung base clear (dense check)."""
-        if i not in self._leaves:
+    def _start_ok(self, i: int | None) -> list[bool]:
+        """Per start corner: it is free in candidate i's unswung mask (the object's for None)
+        and the straight move from the exact start pose to it keeps the object and that base
+        clear (dense check)."""
+        if i not in self._start_options:
             lat, ok = self.lattice, []
+            free = self.space.object_free if i is None else self.mask(i)
             for t, iy, ix in self._start_corners:
+                if not free[t, iy, ix]:
+                    ok.append(False)
+                    continue
                 end = np.array([lat.x0 + ix * lat.step, lat.y0 + iy * lat.step, -math.pi + t * lat.yaw_step])
                 end[2] = self.start[2] + (end[2] - self.start[2] + math.pi) % (2 * math.pi) - math.pi
                 move = end - self.start
@@ -337,8 +347,8 @@ class TransportPlanner:
                 obj = self.start + np.linspace(0.0, 1.0, n + 1)[:, None] * move
                 bases = [] if i is None else [compose(obj, self.offsets[i])]
                 ok.append(self._collision(obj, bases)[0] is None)
-            self._leaves[i] = ok
-        return self._leaves[i]
+            self._start_options[i] = ok
+        return self._start_options[i]
 
     @cached_property
     def _radius(self) -> float:
@@ -346,12 +356,12 @@ class TransportPlanner:
         corner = float(np.hypot(*robot_model.FOOTPRINT)) / 2
         return max([self.space.object_body.radius] + [float(np.hypot(*o[:2])) + corner for o in self.offsets])
 
-    def _start_cell(self, ids: tuple[int, ...], stacks) -> tuple[int, int, int] | None:
-        """The start corner nearest the start that is free in the unswung layer of every
-        stack and that the object and the bases of `ids` reach from the start pose."""
-        leaves = [self._leaves_start(None)] + [self._leaves_start(i) for i in ids]
+    def _start_cell(self, ids: tuple[int, ...]) -> tuple[int, int, int] | None:
+        """The start corner nearest the start that the object and the unswung bases of
+        `ids` are free at and reach from the start pose (every search starts there)."""
+        options = [self._start_ok(None)] + [self._start_ok(i) for i in ids]
         for k, cell in enumerate(self._start_corners):
-            if all(s[self._start_layer(s)][cell] for s in stacks) and all(ok[k] for ok in leaves):
+            if all(ok[k] for ok in options):
                 return cell
         return None
 
@@ -412,7 +422,7 @@ class TransportPlanner:
         candidate that cannot get through costs one exhaustive search there, not two."""
         kinds = (False, True) if self.flexible else (False,)
         for flexible in kinds if self.config.fallback_refine > 1 else kinds[-1:]:
-            cell = self._start_cell((i,), [self._stack(None, False), self._stack(i, flexible)])
+            cell = self._start_cell((i,))
             allowed = np.ones((len(self._stack(i, flexible)), 1), dtype=np.uint8)
             if cell is not None and self._reaches(i, None, flexible, allowed, cell):
                 if flexible:
@@ -451,7 +461,7 @@ class TransportPlanner:
 
     @cached_property
     def _object_reaches_goal(self) -> bool:
-        cell = self._start_cell((), [self._stack(None, False)])
+        cell = self._start_cell(())
         return cell is not None and self._reaches(None, None, False, _RIGID, cell)
 
     @cached_property
@@ -525,15 +535,15 @@ class TransportPlanner:
         return plan, reason
 
     def _attempt(self, i: int, j: int, flexible: bool) -> tuple[Plan | None, Reason]:
-        free, stack_a, stack_b = self.space.object_free, self._stack(i, flexible), self._stack(j, flexible)
         allowed = _RIGID
         if flexible:
             allowed = compatible_modes([self.offsets[i], self.offsets[j]], [self.grasp_local[i], self.grasp_local[j]], self.betas)
-        cell = self._start_cell((i, j), [free[None], stack_a, stack_b])
+        cell = self._start_cell((i, j))
         if cell is None:
             return None, Reason.NO_PATH
         if not (self._reaches(i, j, flexible, allowed, cell, coarse=True) and self._reaches(i, j, flexible, allowed, cell)):
             return None, Reason.NO_PATH
+        free, stack_a, stack_b = self.space.object_free, self._stack(i, flexible), self._stack(j, flexible)
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):
             states = self._search(i, j, flexible, allowed, cell, stack_b=stack_b)
