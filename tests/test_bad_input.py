@@ -311,8 +311,9 @@ def test_handle_limit_of_3_cm_is_inclusive_on_every_edge(result, bad, tmp_path):
     bad("candidates", "--scene", "lab", "--object", too_far, culprit=("handles[2].position", "3.1 cm", "at most 3 cm"))
 
 
-def test_a_thousand_handles_take_seconds(result, tmp_path):
-    """Candidate generation is linear in the handles (it was quadratic: 1000 took 81 s)."""
+def test_a_thousand_handles_are_an_object_like_any_other(result, tmp_path):
+    """An object with over a thousand handles gets its candidates (generation was quadratic
+    in the handles, 1000 took 81 s: benchmarks/candidate_speed.py times it against the count)."""
     hx, hy, step = 1.0, 0.6, 0.0125  # a 2 x 1.2 m panel, 3 rows of thin handles along its edge
     grid = [(round(-hx + step * i, 4), round(-hy + step * j, 4)) for i in range(int(2 * hx / step) + 1) for j in range(int(2 * hy / step) + 1)]
     ring = [p for p in grid if min(hx - abs(p[0]), hy - abs(p[1])) < 0.03]
@@ -323,9 +324,8 @@ def test_a_thousand_handles_take_seconds(result, tmp_path):
         "handles": [{"position": p, "radius": 0.002, "height": 0.1} for p in ring],
     }
     many = write_spec(tmp_path, obj, "many.json")
-    start = time.perf_counter()
-    assert result("candidates", "--scene", "lab", "--object", many)[0] == 0 and len(ring) > 1000
-    assert time.perf_counter() - start < 10
+    code, out, err = result("candidates", "--scene", "lab", "--object", many)
+    assert code == 0 and err == "" and "candidate" in out and len(ring) > 1000
 
 
 # ---------------------------------------------------------------- item 3: results, not errors
