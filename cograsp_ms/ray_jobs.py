@@ -57,8 +57,9 @@ class RaySession:
 
         self.ray, self.started = ray, not ray.is_initialized()
         if self.started:
-            local = dict(num_cpus=cpus, include_dashboard=False) if address is None else {}
-            ray.init(address=address, log_to_driver=False, logging_level="ERROR", **local)
+            # "local": a new instance even where `ray start` left one (ray.init(None) would join it)
+            where = dict(address="local", num_cpus=cpus, include_dashboard=False) if address is None else dict(address=address)
+            ray.init(log_to_driver=False, logging_level="ERROR", **where)
 
     def task(self, function, cpus: float = 1):
         """`function` as a Ray task taking `cpus` CPUs, run again if its worker dies."""

@@ -71,18 +71,6 @@ def test_user_split_over_her_own_files(tmp_path):
     assert [s.key() for s in split.scenarios] == ["lab/my_bar/t0/y0of24"]
 
 
-def test_one_hash_for_the_pool_and_a_local_ray_instance(smoke_dataset, tmp_path):
-    """The smoke split on a local Ray instance with two workers gives the two-worker pool's
-    hash (a Ray cluster's is checked in test_ray_cluster.py)."""
-    _, pool = smoke_dataset
-    ray = generate(load_split("smoke"), tmp_path / "ray2.h5", GenerateOptions(workers=2, use_ray=True))
-    assert ray["content_sha256"] == pool["content_sha256"]
-    # each labelling process's peak resident memory, as the process measured it
-    assert pool["label_workers"] == 2 and all(50 * 2**20 < rss < 2**34 for rss in pool["label_worker_peak_rss_bytes"])
-    assert 1 <= ray["label_workers"] <= 2
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["ray2.h5"]
-
-
 def test_file_holds_the_schema(smoke_dataset):
     path, summary = smoke_dataset
     with h5py.File(path, "r") as f:

@@ -1,7 +1,8 @@
 """A real Ray cluster started the way a user starts one (`ray start --head`, then a second
 node with `ray start --address`), on 127.0.0.1: `generate --ray ADDRESS` survives a label
 worker killed mid-run and gives the process pool's content hash, and `evaluate --ray
-ADDRESS` gives the pool's episodes apart from timings."""
+ADDRESS` gives the pool's episodes apart from timings; `generate --ray` alone keeps to a local
+instance beside it."""
 
 import json
 import os
@@ -98,6 +99,22 @@ def test_generate_on_a_cluster_survives_a_killed_worker_and_gives_the_pools_hash
     assert run.returncode == 0, err[-3000:]
     assert killed is not None, "no label task was seen running to kill"
     assert json.loads(out.strip().splitlines()[-1])["content_sha256"] == reference
+
+
+def test_a_local_instance_gives_the_pools_hash_beside_a_running_cluster(cluster, smoke_dataset, tmp_path, monkeypatch):
+    """`--ray` alone starts a local instance with two workers, even where a cluster that
+    `ray start` left runs and RAY_ADDRESS names it (ray.init without an address joins that
+    one, and refuses a CPU count there); its hash is the two-worker pool's."""
+    from cograsp_ms.dataset.generate import GenerateOptions, generate
+    from cograsp_ms.dataset.splits import load_split
+
+    monkeypatch.setenv("RAY_ADDRESS", cluster)
+    _, pool = smoke_dataset
+    ray = generate(load_split("smoke"), tmp_path / "ray2.h5", GenerateOptions(workers=2, use_ray=True))
+    assert ray["content_sha256"] == pool["content_sha256"] and 1 <= ray["label_workers"] <= 2
+    # each labelling process's peak resident memory, as the process measured it
+    assert pool["label_workers"] == 2 and all(50 * 2**20 < rss < 2**34 for rss in pool["label_worker_peak_rss_bytes"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ray2.h5"]
 
 
 def _without_timings(value):
