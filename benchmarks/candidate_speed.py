@@ -5,9 +5,9 @@ within 3 cm of the outline, the handle limit), spaced closer and closer; one
 `grasp_candidates` call per spacing. Every handle's base samples go through the filters;
 packed this densely the handles block each other's approach corridors, so few or no
 candidates survive. Candidate generation was quadratic in the handles (1000
-took 81 s); it should now be linear, so "seconds_per_handle" should stay about constant
+took 81 s); it should now be linear, so "cpu_seconds_per_handle" should stay about constant
 down the rows. Prints one JSON object: per count, the handles, the candidates found, wall
-and CPU seconds, and the ratio of the largest count's seconds per handle to the smallest's.
+and CPU seconds, and the ratio of the largest count's CPU seconds per handle to the smallest's.
 Run: .venv/bin/python benchmarks/candidate_speed.py [--steps 0.05 0.025 0.0125]
 """
 
@@ -58,10 +58,10 @@ def main():
                     "candidates": len(found),
                     "seconds": seconds,
                     "cpu_seconds": cpu,
-                    "seconds_per_handle": cpu / len(handles),
+                    "cpu_seconds_per_handle": cpu / len(handles),
                 }
             )
-    ratio = rows[-1]["seconds_per_handle"] / rows[0]["seconds_per_handle"]
+    ratio = rows[-1]["cpu_seconds_per_handle"] / rows[0]["cpu_seconds_per_handle"]
     print(json.dumps({"runs": rows, "per_handle_ratio_largest_to_smallest": ratio, "provenance": provenance()}))
 
 

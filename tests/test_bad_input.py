@@ -312,8 +312,9 @@ def test_handle_limit_of_3_cm_is_inclusive_on_every_edge(result, bad, tmp_path):
 
 
 def test_a_thousand_handles_are_an_object_like_any_other(result, tmp_path):
-    """An object with over a thousand handles gets its candidates (generation was quadratic
-    in the handles, 1000 took 81 s: benchmarks/candidate_speed.py times it against the count)."""
+    """An object with over a thousand handles gets its answer like any other (packed this
+    densely, they block each other's approach: none is a candidate). Generation was quadratic
+    in the handles, 1000 took 81 s; benchmarks/candidate_speed.py times it against the count."""
     hx, hy, step = 1.0, 0.6, 0.0125  # a 2 x 1.2 m panel, 3 rows of thin handles along its edge
     grid = [(round(-hx + step * i, 4), round(-hy + step * j, 4)) for i in range(int(2 * hx / step) + 1) for j in range(int(2 * hy / step) + 1)]
     ring = [p for p in grid if min(hx - abs(p[0]), hy - abs(p[1])) < 0.03]

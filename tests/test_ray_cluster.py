@@ -16,6 +16,9 @@ from pathlib import Path
 
 import pytest
 
+from cograsp_ms.dataset.generate import GenerateOptions, generate
+from cograsp_ms.dataset.splits import load_split
+
 RAY = str(Path(sys.executable).with_name("ray"))
 COGRASP = [sys.executable, "-m", "cograsp_ms.cli"]
 
@@ -105,9 +108,6 @@ def test_a_local_instance_gives_the_pools_hash_beside_a_running_cluster(cluster,
     """`--ray` alone starts a local instance with two workers, even where a cluster that
     `ray start` left runs and RAY_ADDRESS names it (ray.init without an address joins that
     one, and refuses a CPU count there); its hash is the two-worker pool's."""
-    from cograsp_ms.dataset.generate import GenerateOptions, generate
-    from cograsp_ms.dataset.splits import load_split
-
     monkeypatch.setenv("RAY_ADDRESS", cluster)
     _, pool = smoke_dataset
     ray = generate(load_split("smoke"), tmp_path / "ray2.h5", GenerateOptions(workers=2, use_ray=True))
