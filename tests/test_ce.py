@@ -365,6 +365,30 @@ def test_train_and_evaluate_on_a_smoke_dataset(smoke_file, tmp_path):
     assert (tmp_path / "report" / "roc.png").stat().st_size > 0 and (tmp_path / "report" / "affinity.png").stat().st_size > 0
     with pytest.raises(ValueError, match="--split"):
         evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="validation")
+    # the validation part as a split file names the very scenarios the checkpoint validated on
+    from cograsp_ms.cli import main
+    from cograsp_ms.dataset.splits import load_split
+
+    assert (
+        main(
+            [
+                "held-out",
+                "--data",
+                str(smoke_file),
+                "--model",
+                str(tmp_path / "run" / "model.pt"),
+                "--part",
+                "val",
+                "--out",
+                str(tmp_path / "val.json"),
+                "--json",
+            ]
+        )
+        == 0
+    )
+    with h5py.File(smoke_file, "r") as f:
+        keys = [f["scenarios"][name].attrs["key"] for name in sorted(f["scenarios"])]
+    assert [s.key() for s in load_split(tmp_path / "val.json").scenarios] == [keys[k] for k in stored["val"]]
 
 
 def test_train_takes_its_config_from_a_file_and_flags_and_records_the_resolved_one(smoke_file, tmp_path):

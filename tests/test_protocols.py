@@ -73,6 +73,12 @@ def test_the_paper_protocol_is_the_old_permutation_with_its_twins(train_identiti
     assert sum(train_identities[k].physical in training for k in parts["test"]) > 0  # why it is not the default
 
 
+def test_the_shipped_twin_free_test_split_is_the_held_out_part_of_the_twin_free_model(train_identities):
+    parts = split(train_identities, "twin-free", FRACTIONS, 0)  # ce_twin-free.pt's protocol and split seed
+    scenarios = load_split("train").scenarios
+    assert [s.key() for s in load_split("train_twin-free_test").scenarios] == [scenarios[k].key() for k in parts["test"]]
+
+
 @pytest.mark.parametrize("seed", [0, 1, 7])
 def test_twin_free_keeps_twins_and_yaw_neighbours_of_held_out_scenarios_out_of_training(train_identities, seed):
     parts = split(train_identities, "twin-free", FRACTIONS, seed)

@@ -14,5 +14,6 @@ ranking.py    `rank`, `ranked_pairs`
 metrics.py    top-k, random baseline, P/R/F1, AUC, average precision (numpy only)
 calibration.py  thresholds calibrated on held-out objects
 evaluate.py   `evaluate_model` (what `cograsp evaluate-model` runs)
+held_out.py   a model's own parts of its dataset, a part as a split file (`cograsp held-out`)
 report.py     markdown report, ROC, precision-recall, affinity heat-map, training curves
 """

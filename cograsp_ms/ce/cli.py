@@ -1,4 +1,5 @@
-"""The CE model's subcommands of `cograsp`: `train`, `pretrain-map` and `evaluate-model`
+"""The CE model's subcommands of `cograsp`: `train`, `pretrain-map`, `evaluate-model`,
+`held-out` and `export-model`
 (parsers and handlers; cograsp_ms/cli.py adds them beside the others)."""
 
 from __future__ import annotations
@@ -51,6 +52,13 @@ def add_parsers(sub, add_output) -> None:
         help="also classify with thresholds fitted leave-one-object-out (absolute and per-scenario relative rules)",
     )
     evaluate.set_defaults(handler=_evaluate)
+
+    held_out = sub.add_parser("held-out", help="a trained model's test (or val, train) part of its dataset as a split .json for `cograsp evaluate`")
+    held_out.add_argument("--data", required=True, help="the dataset .h5 the model was trained on")
+    held_out.add_argument("--model", required=True, help="model.pt written by `cograsp train` (or an exported checkpoint)")
+    held_out.add_argument("--part", choices=("test", "val", "train"), default="test", help="which part of the model's split (default test)")
+    add_output(held_out, "--out", required=True, help="split .json to write")
+    held_out.set_defaults(handler=_held_out)
 
     export = sub.add_parser("export-model", help="a trained model.pt as a small fp16 checkpoint to ship (no training state)")
     export.add_argument("--model", required=True, help="model.pt written by `cograsp train`")
@@ -221,4 +229,13 @@ def _export(args) -> dict:
     summary = export_half(args.model, args.out)
     if not args.json:
         print(f"wrote {summary['out']} ({summary['bytes'] / 1e6:.1f} MB)")
+    return summary
+
+
+def _held_out(args) -> dict:
+    from cograsp_ms.ce.held_out import write_part_split
+
+    summary = write_part_split(args.data, args.model, args.part, args.out)
+    if not args.json:
+        print(f"wrote {summary['out']}: split {summary['name']}, {summary['scenarios']} scenarios")
     return summary

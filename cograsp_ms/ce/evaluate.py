@@ -10,7 +10,8 @@ import h5py
 
 from cograsp_ms.ce.calibration import RULES, leave_one_group_out, rule_scores
 from cograsp_ms.ce.checkpoint import CheckpointError, load_model
-from cograsp_ms.ce.data import SPLITS, dataset_sha256, load_scenarios, split_indices
+from cograsp_ms.ce.data import SPLITS, dataset_sha256, load_scenarios
+from cograsp_ms.ce.held_out import part_indices
 from cograsp_ms.ce.metrics import scenario_metrics
 from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.errors import InputError
@@ -28,21 +29,12 @@ def evaluate_model(
     if split not in SPLITS:
         raise InputError(f"--split: expected one of {SPLITS}, got {split!r}")
     model, checkpoint = load_model(model_path)
-    sha = dataset_sha256(data_path)
-    if split != "all" and sha != checkpoint["data_sha256"]:
-        raise InputError(
-            f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {split} split "
-            "of that training; evaluate it whole with --split all"
-        )
     if checkpoint.get("threshold") is None:
         raise CheckpointError(f"{model_path}: a checkpoint of an unfinished run (no validation threshold); rerun its training command to finish it")
-    stored = checkpoint.get("info", {}).get("split")
     if split == "all":
-        indices, protocol = list(range(len(ScenarioDataset(data_path)))), None
-    elif stored is not None:
-        indices, protocol = stored[split], stored["protocol"]
-    else:  # a version-1 checkpoint: the paper's split, recomputed from its seed
-        indices, protocol = split_indices(data_path, checkpoint["config"])[1][split], checkpoint["config"].protocol
+        indices, protocol, sha = list(range(len(ScenarioDataset(data_path)))), None, dataset_sha256(data_path)
+    else:
+        (indices, protocol), sha = part_indices(data_path, model_path, checkpoint, split), checkpoint["data_sha256"]
     results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
     results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path)}
     if calibrate_by is not None:

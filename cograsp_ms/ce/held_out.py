@@ -1,0 +1,96 @@
+"""A trained model's own parts of its training dataset: which scenarios it trained on,
+validated on and held out (stored in the checkpoint, protocols.py), and a part as a split
+file, so `cograsp evaluate` can run the model's held-out scenarios in full physics.
+
+The split file names each scenario by the scene and object the dataset recorded (a shipped
+name where the shipped spec has the recorded content hash, else the recorded file), so it
+describes exactly the scenarios the checkpoint held out, or fails naming the spec that
+changed since.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import h5py
+
+from cograsp_ms.ce.data import dataset_sha256, split_indices
+from cograsp_ms.errors import InputError
+from cograsp_ms.provenance import file_sha256
+from cograsp_ms.specs import SpecError, resolve
+from cograsp_ms.writing import write_json_atomic
+
+PARTS = ("train", "val", "test")
+
+
+def part_indices(data_path: str | Path, model_path: str | Path, checkpoint: dict, part: str) -> tuple[list[int], str]:
+    """(dataset indices, protocol) of the checkpoint's `part` of the dataset it trained on;
+    an InputError naming --data if `data_path` is another dataset."""
+    if part not in PARTS:
+        raise InputError(f"--part: expected one of {PARTS}, got {part!r}")
+    if dataset_sha256(data_path) != checkpoint["data_sha256"]:
+        raise InputError(
+            f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {part} part "
+            "of that training; evaluate it whole with --split all"
+        )
+    stored = checkpoint.get("info", {}).get("split")
+    if stored is not None:
+        return stored[part], stored["protocol"]
+    # a version-1 checkpoint: the paper's split, recomputed from its seed
+    return split_indices(data_path, checkpoint["config"])[1][part], checkpoint["config"].protocol
+
+
+def part_split(data_path: str | Path, model_path: str | Path, part: str) -> dict:
+    """The split file (docs/FORMATS.md) of the model's `part`, scenarios in dataset order."""
+    from cograsp_ms.ce.checkpoint import read_checkpoint
+
+    indices, protocol = part_indices(data_path, model_path, read_checkpoint(model_path), part)
+    groups: list[dict] = []
+    with h5py.File(data_path, "r") as f:
+        source = str(f.attrs.get("split_name", Path(data_path).stem))
+        names = sorted(f["scenarios"])
+        for k in indices:
+            a = f["scenarios"][names[k]].attrs
+            where = (
+                _spec(a, "scene", "scenes", data_path),
+                _spec(a, "object", "objects", data_path),
+                int(a["table"]),
+                int(a["yaw_count"]),
+            )
+            last = groups[-1] if groups else None
+            if last is not None and (last["scenes"][0], last["objects"][0], last["tables"][0], last["yaws"]) == where:
+                last["yaw_indices"].append(int(a["yaw_index"]))
+            else:
+                groups.append(
+                    {"scenes": [where[0]], "objects": [where[1]], "tables": [where[2]], "yaws": where[3], "yaw_indices": [int(a["yaw_index"])]}
+                )
+    return {
+        "name": f"{source}_{protocol}_{part}",
+        "description": (
+            f"The {len(indices)} {part} scenarios of {source} under the {protocol} protocol, as {Path(model_path).name} "
+            f"split them (cograsp held-out --data {data_path} --model {model_path} --part {part})."
+        ),
+        "groups": groups,
+    }
+
+
+def _spec(attrs, field: str, kind: str, data_path) -> str:
+    """The shipped name of the recorded spec where the shipped file has the recorded
+    content, else the recorded file (absolute) if it still has it."""
+    sha = str(attrs[f"{field}_sha256"])
+    name, recorded = str(attrs[field]), Path(str(attrs[f"{field}_file"]))
+    try:
+        shipped = resolve(kind, name)
+    except SpecError:
+        shipped = None
+    if shipped is not None and shipped.is_file() and file_sha256(shipped) == sha:
+        return name
+    if recorded.is_file() and file_sha256(recorded) == sha:
+        return str(recorded.resolve())
+    raise InputError(f"--data {data_path}: {attrs['key']}: no {field} file with the recorded content ({recorded} has changed or is gone)")
+
+
+def write_part_split(data_path: str | Path, model_path: str | Path, part: str, out: str | Path) -> dict:
+    split = part_split(data_path, model_path, part)
+    write_json_atomic(out, split)
+    return {"out": str(out), "name": split["name"], "scenarios": sum(len(g["yaw_indices"]) for g in split["groups"])}
