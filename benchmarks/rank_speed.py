@@ -25,7 +25,8 @@ from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.ce.ranking import rank, ranked_pairs
 from cograsp_ms.provenance import provenance
 
-TARGET_SECONDS = 0.030
+TARGET_SECONDS = 0.050
+"""Issue 26: ranking m = 450 within 50 ms on one core."""
 
 
 def scenario(m: int, seed: int = 0) -> tuple[torch.Tensor, ...]:

@@ -189,7 +189,7 @@ def test_permuting_candidates_permutes_the_affinity():
     assert torch.equal(torch.isfinite(B), finite) and torch.allclose(B[finite], expected[finite], atol=1e-6)
 
 
-@pytest.mark.parametrize("grad", [False, True], ids=["modules", "stepped"])
+@pytest.mark.parametrize("grad", [False, True], ids=["compiled", "stepped"])
 def test_padded_sequences_give_the_outputs_of_the_unpadded_ones(grad):
     from cograsp_ms.ce.recurrence import bigrus
 
@@ -200,6 +200,16 @@ def test_padded_sequences_give_the_outputs_of_the_unpadded_ones(grad):
         out = bigrus([gru], [x], [torch.tensor([6, 4])])[0]
         assert torch.allclose(out[1, :4], gru(x[1:, :4])[0][0], atol=1e-6) and (out[1, 4:] == 0).all()
         assert torch.allclose(out[0], gru(x[:1])[0][0], atol=1e-6)
+
+
+def test_the_compiled_loop_gives_the_modules_outputs_over_a_ranking_length_sequence():
+    from cograsp_ms.ce.recurrence import bigrus
+
+    torch.manual_seed(0)
+    gru = torch.nn.GRU(448, 128, batch_first=True, bidirectional=True)  # the context GRU's size, m = 450
+    x = torch.randn(2, 450, 448)
+    with torch.no_grad():
+        assert torch.allclose(bigrus([gru], [x])[0], gru(x)[0], atol=1e-5)
 
 
 def test_grus_stepped_together_give_the_outputs_and_gradients_of_the_modules():

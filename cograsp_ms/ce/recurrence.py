@@ -1,15 +1,20 @@
-"""Bi-GRUs over padded sequences, several stepped together when gradients are needed.
+"""Bi-GRUs over padded sequences: several stepped together when gradients are needed, a
+compiled loop when they are not.
 
-Why. On a CPU, training through `nn.GRU` runs each direction of each GRU as its own loop
-of small per-time-step operations, and the loop overhead, not arithmetic, is what a
-training step costs: the CE model's four set encoders and its context GRU take about 460
-sequential steps per batch. `bigrus` steps every direction of every GRU given to it in one
-loop instead (a batched matmul per step), with the input projections of all time steps
-computed up front, so a batch costs as many steps as its longest sequence; the recurrence
-has a hand-written backward (`_Recurrence`) that accumulates the weight gradients in one
-matmul after the loop instead of one per step. It computes
-`nn.GRU`'s own equations with the module's own parameters (checkpoints are unchanged);
-without gradients the modules' fused kernels are faster, so they are used then.
+Why. On a CPU a GRU's cost is its loop of small per-time-step operations, not arithmetic:
+the CE model's four set encoders and its context GRU take about 460 sequential steps per
+batch, and ranking a scenario of m candidates steps three GRUs m times each way.
+- With gradients (training), `bigrus` steps every direction of every GRU given to it in
+  one loop (a batched matmul per step), with the input projections of all time steps
+  computed up front, so a batch costs as many steps as its longest sequence; the
+  recurrence has a hand-written backward (`_Recurrence`) that accumulates the weight
+  gradients in one matmul after the loop instead of one per step.
+- Without gradients (ranking, validation), the same input projections feed a numba loop
+  (`_states`): a step is one small matrix-vector product and the gates, without the
+  dispatch of a dozen tensor operations that `nn.GRU`'s own loop pays per step (m = 450:
+  about 3x faster).
+Both compute `nn.GRU`'s own equations with the module's own parameters (checkpoints are
+unchanged), in float32, to the modules' outputs within rounding.
 
 Sequences are (B, L, I) batch-first, padded beyond their `lengths` (None: all L); outputs
 (B, L, 2H) are zero at padded steps and the backward direction never sees the padding.
@@ -17,6 +22,8 @@ Sequences are (B, L, I) batch-first, padded beyond their `lengths` (None: all L)
 
 from __future__ import annotations
 
+import numba
+import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -26,8 +33,10 @@ from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 def bigrus(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch.Tensor | None] | None = None) -> list[torch.Tensor]:
     """Outputs of each one-layer bidirectional batch-first `grus[k]` over `inputs[k]`."""
     lengths = lengths or [None] * len(grus)
-    if torch.is_grad_enabled() and len({x.shape[0] for x in inputs}) == 1 and len({g.hidden_size for g in grus}) == 1:
-        return _stepped(grus, inputs, lengths)
+    if not torch.is_grad_enabled():
+        return [_stepped([g], [x], [n], _compiled)[0] for g, x, n in zip(grus, inputs, lengths)]
+    if len({x.shape[0] for x in inputs}) == 1 and len({g.hidden_size for g in grus}) == 1:
+        return _stepped(grus, inputs, lengths, _Recurrence.apply)
     return [_module(g, x, n) for g, x, n in zip(grus, inputs, lengths)]
 
 
@@ -44,7 +53,8 @@ def _reversed_index(lengths: torch.Tensor, L: int) -> torch.Tensor:
     return torch.where(t < lengths[:, None], lengths[:, None] - 1 - t, t)
 
 
-def _stepped(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch.Tensor | None]) -> list[torch.Tensor]:
+def _stepped(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch.Tensor | None], recurrence) -> list[torch.Tensor]:
+    """The GRUs' outputs, their recurrences run together by `recurrence` (gi, w, b) -> h."""
     B = inputs[0].shape[0]
     L = max(x.shape[1] for x in inputs)
     projected, w_hh, b_hh, reverse = [], [], [], []
@@ -59,7 +69,7 @@ def _stepped(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch
             b_hh.append(getattr(gru, "bias_hh_l0" + suffix))
     gi = torch.stack(projected)  # (D, B, L, 3H), D = 2 * len(grus)
     w, b = torch.stack(w_hh), torch.stack(b_hh)[:, None]  # (D, H, 3H), (D, 1, 3H)
-    out = _Recurrence.apply(gi, w, b)  # (D, B, L, H)
+    out = recurrence(gi, w, b)  # (D, B, L, H)
     results = []
     for k, (x, (back, n)) in enumerate(zip(inputs, reverse)):
         Lk = x.shape[1]
@@ -114,3 +124,36 @@ class _Recurrence(torch.autograd.Function):
         d_w = torch.bmm(h_prev.reshape(D, -1, H).transpose(1, 2), da.reshape(D, -1, 3 * H))
         d_b = da.sum(dim=(1, 2))[:, None]
         return d_gi, d_w, d_b
+
+
+def _compiled(gi: torch.Tensor, w: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
+    """`_Recurrence`'s forward, without gradients, by the compiled loop."""
+    f32 = lambda t: t.detach().to(torch.float32).contiguous().numpy()  # noqa: E731
+    return torch.from_numpy(_states(f32(gi), f32(w), f32(b[:, 0]))).to(gi.dtype)
+
+
+@numba.njit(cache=True)
+def _states(gi, w, b):
+    """h (D, B, L, H) of the recurrences (arguments as `_Recurrence`'s, b as (D, 3H)); the
+    matrix-vector product runs along w's rows, contiguous, so it vectorises."""
+    D, B, L, three_h = gi.shape
+    H = three_h // 3
+    out = np.empty((D, B, L, H), dtype=np.float32)
+    h = np.empty(H, dtype=np.float32)
+    a = np.empty(three_h, dtype=np.float32)
+    for d in range(D):
+        for s in range(B):
+            h[:] = 0.0
+            for t in range(L):
+                a[:] = b[d]
+                for k in range(H):
+                    hk = h[k]
+                    for j in range(three_h):
+                        a[j] += hk * w[d, k, j]
+                for j in range(H):
+                    r = 1.0 / (1.0 + np.exp(-(gi[d, s, t, j] + a[j])))
+                    z = 1.0 / (1.0 + np.exp(-(gi[d, s, t, H + j] + a[H + j])))
+                    n = np.tanh(gi[d, s, t, 2 * H + j] + r * a[2 * H + j])
+                    out[d, s, t, j] = n + z * (h[j] - n)
+                h[:] = out[d, s, t]
+    return out
