@@ -36,11 +36,13 @@ weights).
 
 
 def _evaluations(name: str, records: dict) -> list[str]:
-    lines = []
-    for record_name, entry in records.items():
-        model = str(entry.get("result", {}).get("model", ""))
-        if entry.get("kind") == "offline" and Path(model).name == name:
-            lines.append(f"  - {entry['title']}: `docs/results/{record_name}.json` (in `docs/RESULTS.md`)")
+    from cograsp_ms.results import KINDS, headline, model_of
+
+    lines = [
+        f"  - {entry['title']}: {headline(entry)}; `docs/results/{record_name}.json` (in `docs/RESULTS.md`)"
+        for record_name, entry in records.items()
+        if entry.get("kind") in KINDS and model_of(entry) == name
+    ]
     return lines or ["  - none recorded yet"]
 
 

@@ -118,6 +118,35 @@ def _rates(entry: dict, policy: str | None = None) -> tuple[dict, int]:
     return {k: eps["intervals"].get(f"top{k}") for k in KS}, eps["scenarios"]
 
 
+BASELINES = {"random": "random pairs", "brute_force": "brute force (pairs in index order, planned until one carries)"}
+"""How the table names a physics record's baseline policies."""
+
+
+def _baselines(entry: dict) -> list[str]:
+    """The policies a physics record evaluated beside its own, in the order it ran them."""
+    if entry["kind"] != "physics":
+        return []
+    return [p for p in entry["result"]["policies"] if p != entry["result"]["policy"]]
+
+
+def model_of(entry: dict) -> str | None:
+    """File name of the CE checkpoint a record evaluated: an offline record names it, a
+    physics one has it in its command's --model (None: the bundled default of its day)."""
+    if entry["kind"] == "offline":
+        return Path(str(entry["result"].get("model", ""))).name or None
+    words = shlex.split(entry.get("command", ""))
+    return Path(words[words.index("--model") + 1]).name if "--model" in words[:-1] else None
+
+
+def headline(entry: dict) -> str:
+    """'top-1 60 of 64 (93.8 % [85.0, 97.5])' over all the record's scenarios; physics:
+    'success@1 ...'."""
+    rates, _ = _rates(entry)
+    r = rates[1]
+    word = "top-1" if entry["kind"] == "offline" else "success@1"
+    return f"{word} {r['k']} of {r['n']} ({_percent(r).replace(' [', ' % [')})" if r and r.get("n") else f"{word} –"
+
+
 def _paper(records: dict, entry: dict) -> str:
     table = records.get("paper", {}).get("tables", {}).get(entry.get("compare") or "")
     if table is None:
@@ -141,9 +170,9 @@ def table(records: dict, docs: str = "docs/") -> str:
             + " | ".join(_percent(rates[k]) for k in KS)
             + f" | {_paper(records, entry)} |"
         )
-        if entry["kind"] == "physics" and "random" in entry["result"]["policies"] and entry["result"]["policy"] != "random":
-            rates, n = _rates(entry, "random")
-            rows.append(f"| ↳ random pairs, same protocol | {n} | " + " | ".join(_percent(rates[k]) for k in KS) + " | |")
+        for policy in _baselines(entry):
+            rates, n = _rates(entry, policy)
+            rows.append(f"| ↳ {BASELINES.get(policy, policy)}, same protocol | {n} | " + " | ".join(_percent(rates[k]) for k in KS) + " | |")
     notes = (
         "Each cell: the rate in % and its Wilson 95 % interval, over all the scenarios of the row "
         "(a scenario without any feasible pair counts as a miss, as in physics). Offline rows rank the "

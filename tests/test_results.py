@@ -76,6 +76,26 @@ def test_the_table_shows_each_rate_over_all_scenarios_with_its_wilson_interval_b
     results.render(check=True, folder=folder, page_path=tmp_path / "RESULTS.md", readme_path=readme, models=models)
 
 
+def test_a_physics_record_shows_every_baseline_and_names_the_model_its_command_evaluated():
+    def policy(successes: int) -> dict:
+        return {"scenarios": 10, "intervals": {f"top{k}": rate(min(successes + k - 1, 10), 10) for k in (1, 3, 5)}}
+
+    entry = {
+        "kind": "physics",
+        "title": "Physics, novel objects",
+        "command": "cograsp evaluate --split generalization --model assets/models/ce_x.pt --baselines random brute_force --json",
+        "result": {"policy": "ce", "episodes": 10, "policies": {"ce": policy(9), "random": policy(2), "brute_force": policy(8)}},
+    }
+    rows = results.table({"physics_x": entry}).splitlines()
+    assert [r.split(" |")[0] for r in rows[2:5]] == [
+        "| Physics, novel objects ([record](docs/results/physics_x.json))",
+        "| ↳ random pairs, same protocol",
+        "| ↳ brute force (pairs in index order, planned until one carries), same protocol",
+    ]
+    assert results.model_of(entry) == "ce_x.pt" and results.headline(entry).startswith("success@1 9 of 10 (90.0 % [")
+    assert results.model_of({**entry, "command": "cograsp evaluate --split generalization --json"}) is None
+
+
 def test_a_record_names_a_paper_table_that_exists(tmp_path):
     folder = _records(tmp_path)
     entry = json.loads((folder / "offline_x.json").read_text())
