@@ -82,7 +82,7 @@ def section(path: Path, payload: dict, records: dict, default: bool) -> str:
     return "\n".join(lines)
 
 
-def cards(records: dict, models: Path = MODELS, default: str = "ce_train.pt") -> str:
+def cards(records: dict, default: str, models: Path = MODELS) -> str:
     """The whole card file: every checkpoint of the folder, the default first."""
     from cograsp_ms.ce.checkpoint import read_checkpoint
 

@@ -255,7 +255,7 @@ def render(check: bool = False, folder: Path = FOLDER, page_path: Path = PAGE, r
 
     records = load(folder)
     wanted = {page_path: page(records), readme_path: readme_with_table(readme_path.read_text(), records, readme_path)}
-    wanted[models / "README.md"] = cards(records, models, BUNDLED_MODEL.name)
+    wanted[models / "README.md"] = cards(records, BUNDLED_MODEL.name, models)
     stale = [p for p, text in wanted.items() if not p.exists() or p.read_text() != text]
     if check and stale:
         raise ResultError(f"{', '.join(map(str, stale))}: differ from {folder}/*.json; run `cograsp render-results`")

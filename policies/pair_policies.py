@@ -35,7 +35,7 @@ import numpy as np
 
 from cograsp_ms.errors import InputError
 
-BUNDLED_MODEL = Path(__file__).resolve().parent.parent / "assets" / "models" / "ce_train.pt"
+BUNDLED_MODEL = Path(__file__).resolve().parent.parent / "assets" / "models" / "ce_twin-free.pt"
 NAMES = ("ce", "random", "brute_force", "oracle")
 
 

@@ -14,7 +14,7 @@ def add_parsers(sub, add_output) -> None:
     p = sub.add_parser("evaluate", help="task evaluation in full physics: a policy's pairs planned and executed until one carries the object")
     p.add_argument("--split", required=True, help="shipped split name (generalization, train, lab, smoke, ...) or a split .json")
     p.add_argument("--policy", default="ce", help="ce (default), random, brute_force, oracle, or MODULE:CLASS (your own, see README)")
-    p.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled assets/models/ce_train.pt)")
+    p.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled one, assets/models/ce_twin-free.pt)")
     p.add_argument(
         "--baselines",
         nargs="*",
