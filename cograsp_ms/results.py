@@ -100,12 +100,12 @@ def load(folder: Path = FOLDER) -> dict[str, dict]:
     return records
 
 
-def _percent(r: dict | None) -> str:
-    """'90.0 [85.9, 93.3]' (a stats.rate), or a dash."""
+def _percent(r: dict | None, unit: str = "") -> str:
+    """'90.0 [85.9, 93.3]' (a stats.rate; `unit` after the rate), or a dash."""
     if r is None or not r.get("n"):
         return "–"
     lo, hi = r["ci95"]
-    return f"{100 * r['rate']:.1f} [{100 * lo:.1f}, {100 * hi:.1f}]"
+    return f"{100 * r['rate']:.1f}{unit} [{100 * lo:.1f}, {100 * hi:.1f}]"
 
 
 def _rates(entry: dict, policy: str | None = None) -> tuple[dict, int]:
@@ -130,21 +130,29 @@ def _baselines(entry: dict) -> list[str]:
 
 
 def model_of(entry: dict) -> str | None:
-    """File name of the CE checkpoint a record evaluated: an offline record names it, a
-    physics one has it in its command's --model (None: the bundled default of its day)."""
+    """File name of the CE checkpoint a record evaluated, None if it evaluated none: an
+    offline record names it; a physics one that ran the ce policy names it in its output
+    (older records: in their command's --model, else the bundled default of their day,
+    unknown now)."""
+    result = entry["result"]
     if entry["kind"] == "offline":
-        return Path(str(entry["result"].get("model", ""))).name or None
+        return Path(str(result.get("model", ""))).name or None
+    if "ce" not in result["policies"]:
+        return None
+    if result.get("model"):
+        return Path(result["model"]).name
     words = shlex.split(entry.get("command", ""))
-    return Path(words[words.index("--model") + 1]).name if "--model" in words[:-1] else None
+    given = [w.split("=", 1)[1] for w in words if w.startswith("--model=")]
+    given += [words[k + 1] for k, w in enumerate(words[:-1]) if w == "--model"]
+    return Path(given[-1]).name if given else None
 
 
 def headline(entry: dict) -> str:
     """'top-1 60 of 64 (93.8 % [85.0, 97.5])' over all the record's scenarios; physics:
     'success@1 ...'."""
-    rates, _ = _rates(entry)
-    r = rates[1]
+    r = _rates(entry)[0][1]
     word = "top-1" if entry["kind"] == "offline" else "success@1"
-    return f"{word} {r['k']} of {r['n']} ({_percent(r).replace(' [', ' % [')})" if r and r.get("n") else f"{word} –"
+    return f"{word} {r['k']} of {r['n']} ({_percent(r, unit=' %')})" if r and r.get("n") else f"{word} –"
 
 
 def _paper(records: dict, entry: dict) -> str:

@@ -399,6 +399,8 @@ def test_train_and_evaluate_on_a_smoke_dataset(smoke_file, tmp_path):
     with h5py.File(smoke_file, "r") as f:
         keys = [f["scenarios"][name].attrs["key"] for name in sorted(f["scenarios"])]
     assert [s.key() for s in load_split(tmp_path / "val.json").scenarios] == [keys[k] for k in stored["val"]]
+    empty = ["held-out", "--data", str(smoke_file), "--model", str(tmp_path / "run" / "model.pt"), "--out", str(tmp_path / "test.json")]
+    assert main(empty) == 2 and not (tmp_path / "test.json").exists()  # this split has no test part
 
 
 def test_train_takes_its_config_from_a_file_and_flags_and_records_the_resolved_one(smoke_file, tmp_path):

@@ -34,7 +34,10 @@ def evaluate_model(
     if split == "all":
         indices, protocol, sha = list(range(len(ScenarioDataset(data_path)))), None, dataset_sha256(data_path)
     else:
-        (indices, protocol), sha = part_indices(data_path, model_path, checkpoint, split), checkpoint["data_sha256"]
+        (indices, protocol), sha = (
+            part_indices(data_path, model_path, checkpoint, split, "; evaluate it whole with --split all"),
+            checkpoint["data_sha256"],
+        )
     results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
     results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path)}
     if calibrate_by is not None:

@@ -23,16 +23,13 @@ from cograsp_ms.writing import write_json_atomic
 PARTS = ("train", "val", "test")
 
 
-def part_indices(data_path: str | Path, model_path: str | Path, checkpoint: dict, part: str) -> tuple[list[int], str]:
+def part_indices(data_path: str | Path, model_path: str | Path, checkpoint: dict, part: str, remedy: str = "") -> tuple[list[int], str]:
     """(dataset indices, protocol) of the checkpoint's `part` of the dataset it trained on;
-    an InputError naming --data if `data_path` is another dataset."""
+    an InputError naming --data (and `remedy`) if `data_path` is another dataset."""
     if part not in PARTS:
         raise InputError(f"--part: expected one of {PARTS}, got {part!r}")
     if dataset_sha256(data_path) != checkpoint["data_sha256"]:
-        raise InputError(
-            f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {part} part "
-            "of that training; evaluate it whole with --split all"
-        )
+        raise InputError(f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {part} part of that training{remedy}")
     stored = checkpoint.get("info", {}).get("split")
     if stored is not None:
         return stored[part], stored["protocol"]
@@ -45,15 +42,18 @@ def part_split(data_path: str | Path, model_path: str | Path, part: str) -> dict
     from cograsp_ms.ce.checkpoint import read_checkpoint
 
     indices, protocol = part_indices(data_path, model_path, read_checkpoint(model_path), part)
+    if not indices:
+        raise InputError(f"--part {part}: {model_path}'s split has no {part} scenarios, so there is no split file to write")
     groups: list[dict] = []
+    specs: dict = {}
     with h5py.File(data_path, "r") as f:
         source = str(f.attrs.get("split_name", Path(data_path).stem))
         names = sorted(f["scenarios"])
         for k in indices:
             a = f["scenarios"][names[k]].attrs
             where = (
-                _spec(a, "scene", "scenes", data_path),
-                _spec(a, "object", "objects", data_path),
+                _memo(specs, a, "scene", "scenes", data_path),
+                _memo(specs, a, "object", "objects", data_path),
                 int(a["table"]),
                 int(a["yaw_count"]),
             )
@@ -74,6 +74,14 @@ def part_split(data_path: str | Path, model_path: str | Path, part: str) -> dict
     }
 
 
+def _memo(specs: dict, attrs, field: str, kind: str, data_path) -> str:
+    """`_spec`, once per recorded file and content (a dataset repeats a few specs)."""
+    key = (field, str(attrs[field]), str(attrs[f"{field}_file"]), str(attrs[f"{field}_sha256"]))
+    if key not in specs:
+        specs[key] = _spec(attrs, field, kind, data_path)
+    return specs[key]
+
+
 def _spec(attrs, field: str, kind: str, data_path) -> str:
     """The shipped name of the recorded spec where the shipped file has the recorded
     content, else the recorded file (absolute) if it still has it."""
@@ -87,7 +95,10 @@ def _spec(attrs, field: str, kind: str, data_path) -> str:
         return name
     if recorded.is_file() and file_sha256(recorded) == sha:
         return str(recorded.resolve())
-    raise InputError(f"--data {data_path}: {attrs['key']}: no {field} file with the recorded content ({recorded} has changed or is gone)")
+    raise InputError(
+        f"--data {data_path}: {attrs['key']}: no {field} file with the recorded content "
+        f"(neither the shipped {name!r} nor {recorded}, read from {Path.cwd()}, has it: changed or gone)"
+    )
 
 
 def write_part_split(data_path: str | Path, model_path: str | Path, part: str, out: str | Path) -> dict:

@@ -9,10 +9,12 @@ batch, and ranking a scenario of m candidates steps three GRUs m times each way.
   computed up front, so a batch costs as many steps as its longest sequence; the
   recurrence has a hand-written backward (`_Recurrence`) that accumulates the weight
   gradients in one matmul after the loop instead of one per step.
-- Without gradients (ranking, validation), the same input projections feed a numba loop
-  (`_states`): a step is one small matrix-vector product and the gates, without the
-  dispatch of a dozen tensor operations that `nn.GRU`'s own loop pays per step (m = 450:
-  about 3x faster).
+- Without gradients, a batch of at most COMPILED_MAX_BATCH sequences (ranking: one) feeds
+  the same input projections to a numba loop (`_states`): a step is one small
+  matrix-vector product and the gates, without the dispatch of a dozen tensor operations
+  that `nn.GRU`'s own loop pays per step (m = 450, one core: a set GRU 15.6 -> 4.4 ms, the
+  context GRU 27.6 -> 15.4 ms). A larger batch (validation) is one matrix product per step
+  in `nn.GRU`, which beats a loop of matrix-vector products there.
 Both compute `nn.GRU`'s own equations with the module's own parameters (checkpoints are
 unchanged), in float32, to the modules' outputs within rounding.
 
@@ -29,12 +31,18 @@ import torch.nn.functional as F
 from torch import nn
 from torch.nn.utils.rnn import pack_padded_sequence, pad_packed_sequence
 
+COMPILED_MAX_BATCH = 2
+"""Largest batch the compiled loop runs (measured: at 4 to 8 sequences `nn.GRU` catches up)."""
+
 
 def bigrus(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch.Tensor | None] | None = None) -> list[torch.Tensor]:
     """Outputs of each one-layer bidirectional batch-first `grus[k]` over `inputs[k]`."""
     lengths = lengths or [None] * len(grus)
     if not torch.is_grad_enabled():
-        return [_stepped([g], [x], [n], _compiled)[0] for g, x, n in zip(grus, inputs, lengths)]
+        return [
+            _stepped([g], [x], [n], _compiled)[0] if x.shape[0] <= COMPILED_MAX_BATCH and x.dtype == torch.float32 else _module(g, x, n)
+            for g, x, n in zip(grus, inputs, lengths)
+        ]
     if len({x.shape[0] for x in inputs}) == 1 and len({g.hidden_size for g in grus}) == 1:
         return _stepped(grus, inputs, lengths, _Recurrence.apply)
     return [_module(g, x, n) for g, x, n in zip(grus, inputs, lengths)]
@@ -128,19 +136,20 @@ class _Recurrence(torch.autograd.Function):
 
 def _compiled(gi: torch.Tensor, w: torch.Tensor, b: torch.Tensor) -> torch.Tensor:
     """`_Recurrence`'s forward, without gradients, by the compiled loop."""
-    f32 = lambda t: t.detach().to(torch.float32).contiguous().numpy()  # noqa: E731
-    return torch.from_numpy(_states(f32(gi), f32(w), f32(b[:, 0]))).to(gi.dtype)
+    return torch.from_numpy(_states(gi.contiguous().numpy(), w.contiguous().numpy(), b[:, 0].contiguous().numpy()))
 
 
 @numba.njit(cache=True)
 def _states(gi, w, b):
-    """h (D, B, L, H) of the recurrences (arguments as `_Recurrence`'s, b as (D, 3H)); the
-    matrix-vector product runs along w's rows, contiguous, so it vectorises."""
+    """h (D, B, L, H) of the recurrences (arguments as `_Recurrence`'s, float32, b as
+    (D, 3H)), in float32; the matrix-vector product runs along w's rows, contiguous, so
+    it vectorises."""
     D, B, L, three_h = gi.shape
     H = three_h // 3
     out = np.empty((D, B, L, H), dtype=np.float32)
     h = np.empty(H, dtype=np.float32)
     a = np.empty(three_h, dtype=np.float32)
+    one = np.float32(1.0)
     for d in range(D):
         for s in range(B):
             h[:] = 0.0
@@ -151,8 +160,8 @@ def _states(gi, w, b):
                     for j in range(three_h):
                         a[j] += hk * w[d, k, j]
                 for j in range(H):
-                    r = 1.0 / (1.0 + np.exp(-(gi[d, s, t, j] + a[j])))
-                    z = 1.0 / (1.0 + np.exp(-(gi[d, s, t, H + j] + a[H + j])))
+                    r = one / (one + np.exp(-(gi[d, s, t, j] + a[j])))
+                    z = one / (one + np.exp(-(gi[d, s, t, H + j] + a[H + j])))
                     n = np.tanh(gi[d, s, t, 2 * H + j] + r * a[2 * H + j])
                     out[d, s, t, j] = n + z * (h[j] - n)
                 h[:] = out[d, s, t]

@@ -85,4 +85,5 @@ def _evaluate(args) -> dict:
             rates = summary["policies"][name]
             print(f"{name:>12}: " + "  ".join(f"success@{k} {format_rate(rates['intervals'][f'top{k}'])}" for k in settings.ks))
         print(f"{summary['episodes']} scenarios, {run['seconds']:.0f} s; report {report}")
-    return {**summary, "out": out, "report": report, "seconds": run["seconds"]}
+    model = settings.model if "ce" in names else None
+    return {**summary, "model": model, "out": out, "report": report, "seconds": run["seconds"]}
