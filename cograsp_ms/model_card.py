@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from cograsp_ms.record_figures import KINDS, headline, model_of
+
 MODELS = Path("assets/models")
 CARD = MODELS / "README.md"
 
@@ -36,8 +38,6 @@ weights).
 
 
 def _evaluations(name: str, records: dict) -> list[str]:
-    from cograsp_ms.results import KINDS, headline, model_of
-
     lines = [
         f"  - {entry['title']}: {headline(entry)}; `docs/results/{record_name}.json` (in `docs/RESULTS.md`)"
         for record_name, entry in records.items()

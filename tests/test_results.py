@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from cograsp_ms import results
+from cograsp_ms import record_figures, results
 from cograsp_ms.stats import rate
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -92,10 +92,10 @@ def test_a_physics_record_shows_every_baseline_and_names_the_model_its_command_e
         "| ↳ random pairs, same protocol",
         "| ↳ brute force (pairs in index order, planned until one carries), same protocol",
     ]
-    assert results.model_of(entry) == "ce_x.pt" and results.headline(entry).startswith("success@1 9 of 10 (90.0 % [")
-    assert results.model_of({**entry, "command": "cograsp evaluate --split generalization --json"}) is None  # the default of its day
-    assert results.model_of({**entry, "result": {**entry["result"], "model": "/x/ce_y.pt"}}) == "ce_y.pt"
-    assert results.model_of({**entry, "result": {**entry["result"], "policies": {"random": policy(2)}}}) is None
+    assert record_figures.model_of(entry) == "ce_x.pt" and record_figures.headline(entry).startswith("success@1 9 of 10 (90.0 % [")
+    assert record_figures.model_of({**entry, "command": "cograsp evaluate --split generalization --json"}) is None  # the default of its day
+    assert record_figures.model_of({**entry, "result": {**entry["result"], "model": "/x/ce_y.pt"}}) == "ce_y.pt"
+    assert record_figures.model_of({**entry, "result": {**entry["result"], "policies": {"random": policy(2)}}}) is None
 
 
 def test_a_record_names_a_paper_table_that_exists(tmp_path):

@@ -32,7 +32,8 @@ def evaluate_model(
     if checkpoint.get("threshold") is None:
         raise CheckpointError(f"{model_path}: a checkpoint of an unfinished run (no validation threshold); rerun its training command to finish it")
     if split == "all":
-        indices, protocol, sha = list(range(len(ScenarioDataset(data_path)))), None, dataset_sha256(data_path)
+        sha = dataset_sha256(data_path)  # verified before anything else reads the file
+        indices, protocol = list(range(len(ScenarioDataset(data_path)))), None
     else:
         (indices, protocol), sha = (
             part_indices(data_path, model_path, checkpoint, split, "; evaluate it whole with --split all"),
