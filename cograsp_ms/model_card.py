@@ -33,7 +33,10 @@ negative-sampling objective, trained by `cograsp train` on labels the planner ge
 stored in fp16 by `cograsp export-model` (loaded into the fp32 model). The map encoder is a
 torchvision ResNet18 with frozen conv blocks, initialised by `cograsp pretrain-map`
 (occupancy rasters predicted from the rendered maps of the training part; no ImageNet
-weights).
+weights). The same configuration is trained under each protocol of `cograsp train
+--protocol`: `ce_twin-free.pt`, `ce_unseen-table.pt`, and `ce_train.pt` under `paper`, for
+comparison (its test part holds twins of training scenarios); `ce_train_quarter.pt` learnt
+from a quarter of `train`. The README's results table sets their figures side by side.
 """
 
 
