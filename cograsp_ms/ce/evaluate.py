@@ -35,10 +35,8 @@ def evaluate_model(
         sha = dataset_sha256(data_path)  # verified before anything else reads the file
         indices, protocol = list(range(len(ScenarioDataset(data_path)))), None
     else:
-        (indices, protocol), sha = (
-            part_indices(data_path, model_path, checkpoint, split, "; evaluate it whole with --split all"),
-            checkpoint["data_sha256"],
-        )
+        indices, protocol = part_indices(data_path, model_path, checkpoint, split, "; evaluate it whole with --split all")
+        sha = checkpoint["data_sha256"]  # part_indices checked the file against it
     results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
     results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path)}
     if calibrate_by is not None:

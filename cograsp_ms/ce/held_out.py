@@ -45,25 +45,17 @@ def part_split(data_path: str | Path, model_path: str | Path, part: str) -> dict
     if not indices:
         raise InputError(f"--part {part}: {model_path}'s split has no {part} scenarios, so there is no split file to write")
     groups: list[dict] = []
-    specs: dict = {}
+    previous = None
     with h5py.File(data_path, "r") as f:
         source = str(f.attrs.get("split_name", Path(data_path).stem))
         names = sorted(f["scenarios"])
         for k in indices:
             a = f["scenarios"][names[k]].attrs
-            where = (
-                _memo(specs, a, "scene", "scenes", data_path),
-                _memo(specs, a, "object", "objects", data_path),
-                int(a["table"]),
-                int(a["yaw_count"]),
-            )
-            last = groups[-1] if groups else None
-            if last is not None and (last["scenes"][0], last["objects"][0], last["tables"][0], last["yaws"]) == where:
-                last["yaw_indices"].append(int(a["yaw_index"]))
-            else:
-                groups.append(
-                    {"scenes": [where[0]], "objects": [where[1]], "tables": [where[2]], "yaws": where[3], "yaw_indices": [int(a["yaw_index"])]}
-                )
+            where = (_spec(a, "scene", "scenes", data_path), _spec(a, "object", "objects", data_path), int(a["table"]), int(a["yaw_count"]))
+            if where != previous:  # consecutive yaws of one placement share a group
+                groups.append({"scenes": [where[0]], "objects": [where[1]], "tables": [where[2]], "yaws": where[3], "yaw_indices": []})
+                previous = where
+            groups[-1]["yaw_indices"].append(int(a["yaw_index"]))
     return {
         "name": f"{source}_{protocol}_{part}",
         "description": (
@@ -72,14 +64,6 @@ def part_split(data_path: str | Path, model_path: str | Path, part: str) -> dict
         ),
         "groups": groups,
     }
-
-
-def _memo(specs: dict, attrs, field: str, kind: str, data_path) -> str:
-    """`_spec`, once per recorded file and content (a dataset repeats a few specs)."""
-    key = (field, str(attrs[field]), str(attrs[f"{field}_file"]), str(attrs[f"{field}_sha256"]))
-    if key not in specs:
-        specs[key] = _spec(attrs, field, kind, data_path)
-    return specs[key]
 
 
 def _spec(attrs, field: str, kind: str, data_path) -> str:

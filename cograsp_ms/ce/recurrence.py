@@ -39,13 +39,17 @@ def bigrus(grus: list[nn.GRU], inputs: list[torch.Tensor], lengths: list[torch.T
     """Outputs of each one-layer bidirectional batch-first `grus[k]` over `inputs[k]`."""
     lengths = lengths or [None] * len(grus)
     if not torch.is_grad_enabled():
-        return [
-            _stepped([g], [x], [n], _compiled)[0] if x.shape[0] <= COMPILED_MAX_BATCH and x.dtype == torch.float32 else _module(g, x, n)
-            for g, x, n in zip(grus, inputs, lengths)
-        ]
+        return [_inferred(g, x, n) for g, x, n in zip(grus, inputs, lengths)]
     if len({x.shape[0] for x in inputs}) == 1 and len({g.hidden_size for g in grus}) == 1:
         return _stepped(grus, inputs, lengths, _Recurrence.apply)
     return [_module(g, x, n) for g, x, n in zip(grus, inputs, lengths)]
+
+
+def _inferred(gru: nn.GRU, x: torch.Tensor, lengths: torch.Tensor | None) -> torch.Tensor:
+    """Without gradients: the compiled loop for a small float32 batch, else the module."""
+    if x.shape[0] <= COMPILED_MAX_BATCH and x.dtype == torch.float32:
+        return _stepped([gru], [x], [lengths], _compiled)[0]
+    return _module(gru, x, lengths)
 
 
 def _module(gru: nn.GRU, x: torch.Tensor, lengths: torch.Tensor | None) -> torch.Tensor:
