@@ -58,6 +58,10 @@ class FeasibilityOracle:
                 progress(i)
         return Labels(self.candidates, S, reasons, time.perf_counter() - start, self.planner.provenance, codes)
 
+    def screen(self, i: int, j: int) -> Reason | None:
+        """The planner's screens of the pair (TransportPlanner.screen; symmetric)."""
+        return self.planner.screen(min(i, j), max(i, j))
+
     def plan(self, i: int, j: int) -> tuple[Plan | None, Reason]:
         """The plan of the ordered pair: robot 0 takes candidate i, robot 1 candidate j."""
         if i > j:

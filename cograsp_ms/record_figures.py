@@ -7,6 +7,8 @@ from __future__ import annotations
 import shlex
 from pathlib import Path
 
+from cograsp_ms.policies.pair_policies import MODEL_POLICIES
+
 KINDS = ("offline", "physics")
 KS = (1, 3, 5)
 
@@ -37,7 +39,7 @@ def model_of(entry: dict) -> str | None:
     result = entry["result"]
     if entry["kind"] == "offline":
         return Path(str(result.get("model", ""))).name or None
-    if "ce" not in result["policies"]:
+    if not set(result["policies"]) & set(MODEL_POLICIES):
         return None
     if result.get("model"):
         return Path(result["model"]).name

@@ -36,7 +36,9 @@ import numpy as np
 from cograsp_ms.errors import InputError
 
 BUNDLED_MODEL = Path(__file__).resolve().parent.parent / "assets" / "models" / "ce_twin-free.pt"
-NAMES = ("ce", "random", "brute_force", "oracle")
+NAMES = ("ce", "ce_screened", "random", "brute_force", "oracle")
+MODEL_POLICIES = ("ce", "ce_screened")
+"""The policies that rank with a CE checkpoint (`--model`)."""
 
 
 class PairQuery:
@@ -67,6 +69,12 @@ class PairQuery:
         i, j = np.triu_indices(len(handles), 1)
         keep = handles[i] != handles[j]
         return list(zip(i[keep].tolist(), j[keep].tolist()))
+
+    def screen(self, i: int, j: int):
+        """The planner's verdict on the pair before any search of it (TransportPlanner.screen:
+        a Reason, or None if it may be feasible). Its single-robot searches are shared with
+        the planner's later `plan` calls; their time counts as the caller's (a policy's)."""
+        return self._planner.screen(i, j)
 
     def plan(self, i: int, j: int):
         """(Plan or None, Reason) of the ordered pair."""
@@ -137,6 +145,19 @@ class CEPolicy:
             return rank(self.model, image, torch.from_numpy(V), torch.from_numpy(G), torch.from_numpy(handle))
 
 
+class ScreenedCEPolicy(CEPolicy):
+    """The CE ranking without the pairs the planner's screens rule out (reasons.SCREENS):
+    other handle, bases apart, grasps that hold, and each candidate able to carry the
+    object alone. The last costs one search per candidate (m, not m^2), run lazily as the
+    ranking is walked; in a tight scene it spares the attempts a plain ranking spends on
+    candidates that cannot even carry their own end through the door."""
+
+    name = "ce_screened"
+
+    def order(self, query):
+        return (pair for pair in super().order(query) if query.screen(*pair) is None)
+
+
 @lru_cache(maxsize=2)
 def _model(path: str):
     from cograsp_ms.ce.checkpoint import load_model
@@ -145,10 +166,11 @@ def _model(path: str):
 
 
 def load_policy(spec: str, model: str | Path | None = None, flag: str = "--policy") -> PairPolicy:
-    """A policy by name (ce, random, brute_force, oracle) or MODULE:CLASS; InputError naming
+    """A policy by name (NAMES) or MODULE:CLASS; InputError naming
     `flag` when it cannot be made. `model` is the CE checkpoint (default: the bundled one)."""
-    if spec == "ce":
-        return CEPolicy(model or BUNDLED_MODEL)  # a bad checkpoint raises CheckpointError here, before any work
+    if spec in MODEL_POLICIES:
+        ranker = CEPolicy if spec == "ce" else ScreenedCEPolicy
+        return ranker(model or BUNDLED_MODEL)  # a bad checkpoint raises CheckpointError here, before any work
     builtin = {"random": RandomPolicy, "brute_force": BruteForcePolicy, "oracle": OraclePolicy}
     if spec in builtin:
         return builtin[spec]()

@@ -16,10 +16,11 @@ from cograsp_ms.ce.config import CEConfig, ConfigError
 from cograsp_ms.ce.data import TrainingScenario, training_scenario
 from cograsp_ms.ce.evaluate import evaluate_model
 from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
-from cograsp_ms.ce.metrics import auc_roc, best_f1_threshold, classification, random_topk
+from cograsp_ms.ce.metrics import auc_roc, best_f1_threshold, classification, passes_screens, random_topk, screened, topk_hits
 from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.ce.ranking import rank, ranked_pairs
 from cograsp_ms.ce.train import fit, train
+from cograsp_ms.reasons import Reason
 
 TINY = dict(
     embed_dim=8,
@@ -503,3 +504,26 @@ def test_every_number_and_string_of_the_config_has_a_train_flag():
     assert {f.name for f in fields(CEConfig)} - flags == set()
     fractions = build_parser().parse_args(["train", "--data", "d.h5", "--out", "o", "--split-fractions", "0.6", "0.3", "0.1"])
     assert _config_overrides(fractions) == {"split_fractions": (0.6, 0.3, 0.1)}
+
+
+def test_screened_topk_ranks_only_the_pairs_that_pass_the_planners_screens():
+    s = random_scenario(9, seed=2, handles=3)
+    S, handle = s.S.numpy().astype(bool), s.handle.numpy()
+    rng = np.random.default_rng(4)
+    A = rng.normal(size=(9, 9))
+    blocked = {0, 4}  # candidates that cannot carry the object alone
+    reason = np.full((9, 9), Reason.NO_PATH.code, dtype=np.int8)
+    for i, j in itertools.product(range(9), range(9)):
+        if handle[i] == handle[j]:
+            reason[i, j] = Reason.SAME_HANDLE.code
+        elif i in blocked or j in blocked:
+            reason[i, j] = Reason.SINGLE_ROBOT_BLOCKED.code
+            S[i, j] = False
+        elif S[i, j]:
+            reason[i, j] = Reason.OK.code
+    kept = [(i, j) for i, j in itertools.combinations(range(9), 2) if handle[i] != handle[j] and not {i, j} & blocked]
+    best = sorted(kept, key=lambda p: -(A[p] + A[p[::-1]]) / 2)
+    for k in (1, 3, 5):
+        assert topk_hits(screened(A, reason), S, (k,))[k] == any(S[p] for p in best[:k])
+        n, f = len(kept), sum(bool(S[p]) for p in kept)
+        assert random_topk(S, handle, (k,), allowed=passes_screens(reason))[k] == pytest.approx(1 - comb(n - f, k) / comb(n, k))

@@ -10,7 +10,7 @@ from cograsp_ms.cli import main
 from cograsp_ms.errors import InputError
 from cograsp_ms.evaluation.episodes import EpisodeStore, read_episodes
 from cograsp_ms.evaluation.protocol import EXECUTION_FIELDS, run_episode
-from cograsp_ms.policies.pair_policies import BruteForcePolicy, PairQuery, RandomPolicy, load_policy
+from cograsp_ms.policies.pair_policies import BruteForcePolicy, CEPolicy, PairQuery, RandomPolicy, ScreenedCEPolicy, load_policy
 
 
 class FirstFeasible:
@@ -26,7 +26,12 @@ class FakePlanner:
     """Pairs whose index sum is odd are plannable."""
 
     def __init__(self):
-        self.calls = 0
+        self.calls, self.screened = 0, []
+
+    def screen(self, i, j):
+        """Candidate 0 cannot carry the object alone."""
+        self.screened.append((i, j))
+        return "single_robot_blocked" if 0 in (i, j) else None
 
     def plan(self, i, j):
         self.calls += 1
@@ -49,6 +54,16 @@ def test_query_plans_each_unordered_pair_once():
     q = query()
     assert q.plan(1, 2)[0].swings is False and q.plan(2, 1)[0] == "swapped"
     assert q.planner_calls == 1 and q._planner.calls == 1
+
+
+def test_screened_ce_policy_walks_the_ce_ranking_lazily_and_drops_the_screened_pairs(monkeypatch):
+    ranking = [(0, 3), (2, 5), (4, 0), (1, 4), (3, 5)]
+    monkeypatch.setattr(CEPolicy, "__init__", lambda self, model=None: None)
+    monkeypatch.setattr(CEPolicy, "order", lambda self, query: ranking)
+    q = query()
+    pairs = ScreenedCEPolicy().order(q)
+    assert next(pairs) == (2, 5) and q._planner.screened == [(0, 3), (2, 5)]  # nothing screened beyond what was read
+    assert list(pairs) == [(1, 4), (3, 5)] and q._planner.calls == 0  # screening plans nothing
 
 
 def test_protocol_stops_at_first_physical_success_and_counts_planner_calls():

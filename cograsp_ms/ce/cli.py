@@ -211,6 +211,9 @@ def _evaluate(args) -> dict:
                 f"top-{k} {format_rate(rates[f'top{k}'])}; over all scenarios {format_rate(rates[f'top{k}_all'])}; "
                 f"random {results[f'random_top{k}']:.1%}"
             )
+        for k in (1, 3, 5) if "screened" in results else ():
+            screened = results["screened"]
+            print(f"screened top-{k} {format_rate(screened[f'top{k}'])}; random over the screened pairs {screened[f'random_top{k}']:.1%}")
         for name in ("accuracy", "precision", "recall"):
             print(f"{name} {format_rate(rates[name], 2)} at P(D=1) >= {results['threshold']:.3f}")
         print(f"F1 {results['f1']:.3f}, AUC {results['auc']:.4f}, average precision {results['average_precision']:.4f}")

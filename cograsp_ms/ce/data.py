@@ -62,6 +62,9 @@ class TrainingScenario:
     handle: torch.Tensor
     S: torch.Tensor
     canonical: Canonical
+    reason: np.ndarray | None = None
+    """(m, m) int8 Reason codes of the pairs, where the file's were read (the screened
+    ranking's offline top-k, metrics.py)."""
 
 
 def load_scenarios(path: str | Path, indices) -> list[TrainingScenario]:
@@ -70,13 +73,13 @@ def load_scenarios(path: str | Path, indices) -> list[TrainingScenario]:
     for k in range(len(dataset)):
         item = dataset[k]
         image = (item["map"] * 255).round().to(torch.uint8)
-        out.append(training_scenario(item["index"], image, item["V"], item["G"], item["handle"], item["S"]))
+        out.append(training_scenario(item["index"], image, item["V"], item["G"], item["handle"], item["S"], item["reason"].numpy().astype(np.int8)))
     return out
 
 
-def training_scenario(index: int, image, V, G, handle, S) -> TrainingScenario:
+def training_scenario(index: int, image, V, G, handle, S, reason: np.ndarray | None = None) -> TrainingScenario:
     """The scenario with its canonical inputs computed."""
     vf, gf, order = prepare(V, G, handle)
     order = order.numpy()
     canonical = Canonical(vf, gf, np.asarray(S, dtype=bool)[order][:, order], np.asarray(handle)[order])
-    return TrainingScenario(index, image, V, G, handle, S, canonical)
+    return TrainingScenario(index, image, V, G, handle, S, canonical, reason)

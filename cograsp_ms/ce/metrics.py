@@ -12,6 +12,12 @@ accuracy, precision, recall and F1 at the threshold that maximises F1 on
 the validation split (chosen when training ends and stored in the checkpoint), and
 AUC-ROC as the rank statistic (Mann-Whitney U, ties counted half), and average precision.
 Every rate also comes with its n of N and a 95 % interval (stats.py).
+
+Screened top-k (where the file holds each pair's reason): the same over the pairs that
+pass the planner's screens (reasons.SCREENS: other handle, bases apart, grasps that hold,
+both candidates able to carry the object alone), as the `ce_screened` policy ranks them;
+exact from the labels, since a pair fails a screen exactly when its reason is one of
+them. Its random baseline draws from the same screened pairs.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import numpy as np
 
 from cograsp_ms.ce.loss import eligible
 from cograsp_ms.ce.ranking import pair_scores, ranked_pairs
+from cograsp_ms.reasons import SCREENS
 from cograsp_ms.stats import bootstrap_interval, rate
 
 KS = (1, 3, 5)
@@ -31,9 +38,20 @@ def topk_hits(A: np.ndarray, S: np.ndarray, ks=KS) -> dict[int, bool]:
     return {k: any(hit[:k]) for k in ks}
 
 
-def random_topk(S: np.ndarray, handle: np.ndarray, ks=KS) -> dict[int, float]:
-    """Exact success probability of k distinct uniformly drawn eligible unordered pairs."""
-    upper = np.triu(eligible(handle), 1)
+def passes_screens(reason: np.ndarray) -> np.ndarray:
+    """(m, m) bool: the pairs whose reason code is none of the screens (reasons.SCREENS)."""
+    return ~np.isin(reason, [r.code for r in SCREENS])
+
+
+def screened(A: np.ndarray, reason: np.ndarray) -> np.ndarray:
+    """A with every pair a screen rules out at -inf, so no ranking reads it."""
+    return np.where(passes_screens(reason), np.asarray(A, dtype=float), -np.inf)
+
+
+def random_topk(S: np.ndarray, handle: np.ndarray, ks=KS, allowed: np.ndarray | None = None) -> dict[int, float]:
+    """Exact success probability of k distinct uniformly drawn eligible unordered pairs
+    (and, with an `allowed` (m, m) mask, allowed ones)."""
+    upper = np.triu(eligible(handle) if allowed is None else eligible(handle) & allowed, 1)
     n, f = int(upper.sum()), int(((S | S.T) & upper).sum())
     out = {}
     for k in ks:
@@ -142,11 +160,17 @@ def scenario_metrics(model, scenarios, threshold: float | None = None) -> tuple[
     scenario's (A, S)."""
     tau = model.config.tau
     hits, chance, probabilities, labels, scored = {k: [] for k in KS}, {k: [] for k in KS}, [], [], []
+    screened_hits, screened_chance = {k: [] for k in KS}, {k: [] for k in KS}
     shown = None
     for s in scenarios:
         S, handle = np.asarray(s.S, dtype=bool), np.asarray(s.handle)
         A = model.affinity(s.map, s.V, s.G, s.handle).double().numpy()
         scored.append((A, S))
+        if s.reason is not None and S.any():
+            for k, value in topk_hits(screened(A, s.reason), S).items():
+                screened_hits[k].append(value)
+            for k, value in random_topk(S, handle, allowed=passes_screens(s.reason)).items():
+                screened_chance[k].append(value)
         if shown is None or S.sum() > shown["S"].sum():
             shown = {"A": A, "S": S, "index": s.index}
         p, y = pair_probabilities(A, S, tau)
@@ -174,4 +198,7 @@ def scenario_metrics(model, scenarios, threshold: float | None = None) -> tuple[
     intervals = {f"top{k}": rate(sum(hits[k]), with_feasible) for k in KS}
     intervals |= {f"top{k}_all": rate(sum(hits[k]), len(scenarios)) for k in KS}
     out["intervals"] = intervals | classification_rates(per_scenario)
+    if all(s.reason is not None for s in scenarios) and with_feasible:
+        out["screened"] = {f"top{k}": rate(sum(screened_hits[k]), with_feasible) for k in KS}
+        out["screened"] |= {f"random_top{k}": float(np.mean(screened_chance[k])) for k in KS}
     return out, {"roc": roc_curve(p, y), "pr": pr_curve(p, y), "affinity": shown, "scored": scored}

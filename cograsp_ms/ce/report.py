@@ -49,6 +49,11 @@ def report_markdown(results: dict) -> str:
     intervals = results["intervals"]
     rates = [f"| top-{k}, scenarios with a feasible pair | {format_rate(intervals[f'top{k}'])} |" for k in ks]
     rates += [f"| top-{k}, all scenarios (none feasible = miss) | {format_rate(intervals[f'top{k}_all'])} |" for k in ks]
+    if "screened" in results:
+        rates += [
+            f"| top-{k} of `ce_screened` (screened pairs), scenarios with a feasible pair | {format_rate(results['screened'][f'top{k}'])} |"
+            for k in ks
+        ]
     rates += [f"| {n} (pairs) | {format_rate(intervals[n], 2)} |" for n in ("accuracy", "precision", "recall")]
     rates.append(f"| F1 | {format_bootstrap(intervals['f1'], 2)} |")
     protocol = f" under protocol `{results['protocol']}`" if results.get("protocol") else ""

@@ -60,9 +60,9 @@ class DemoOptions:
 
 def identity(split: Split, options: DemoOptions, count: int) -> dict:
     """What makes two runs the same run (a journal or files of other values are not resumed)."""
-    from cograsp_ms.policies.pair_policies import BUNDLED_MODEL
+    from cograsp_ms.policies.pair_policies import BUNDLED_MODEL, MODEL_POLICIES
 
-    model = (options.model or BUNDLED_MODEL) if options.policy == "ce" else None
+    model = (options.model or BUNDLED_MODEL) if options.policy in MODEL_POLICIES else None
     ident = {
         "format": "cograsp-ms-demos",
         "split_name": split.name,

@@ -6,6 +6,7 @@ import os
 from pathlib import Path
 
 from cograsp_ms.cli_args import add_ray_argument, add_video_arguments, positive_float, positive_int, seed
+from cograsp_ms.policies.pair_policies import MODEL_POLICIES
 from cograsp_ms.progress import terminal_progress, tqdm_bar
 from cograsp_ms.stats import format_rate
 
@@ -13,7 +14,14 @@ from cograsp_ms.stats import format_rate
 def add_parsers(sub, add_output) -> None:
     p = sub.add_parser("evaluate", help="task evaluation in full physics: a policy's pairs planned and executed until one carries the object")
     p.add_argument("--split", required=True, help="shipped split name (generalization, train, lab, smoke, ...) or a split .json")
-    p.add_argument("--policy", default="ce", help="ce (default), random, brute_force, oracle, or MODULE:CLASS (your own, see README)")
+    p.add_argument(
+        "--policy",
+        default="ce",
+        help=(
+            "ce (default), ce_screened (the CE ranking less the pairs the planner's screens rule out), "
+            "random, brute_force, oracle, or MODULE:CLASS (your own, see README)"
+        ),
+    )
     p.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled one, assets/models/ce_twin-free.pt)")
     p.add_argument(
         "--baselines",
@@ -85,5 +93,5 @@ def _evaluate(args) -> dict:
             rates = summary["policies"][name]
             print(f"{name:>12}: " + "  ".join(f"success@{k} {format_rate(rates['intervals'][f'top{k}'])}" for k in settings.ks))
         print(f"{summary['episodes']} scenarios, {run['seconds']:.0f} s; report {report}")
-    model = settings.model if "ce" in names else None
+    model = settings.model if set(names) & set(MODEL_POLICIES) else None
     return {**summary, "model": model, "out": out, "report": report, "seconds": run["seconds"]}

@@ -18,6 +18,7 @@ from pathlib import Path
 from cograsp_ms import worker_pool
 from cograsp_ms.evaluation.episodes import EpisodeStore
 from cograsp_ms.evaluation.protocol import run_episode
+from cograsp_ms.policies.pair_policies import MODEL_POLICIES
 from cograsp_ms.provenance import code_info, file_sha256, provenance
 from cograsp_ms.recording import VIDEO_FPS, VIDEO_SIZE
 
@@ -29,7 +30,7 @@ class EvaluationSettings:
     policies: tuple[str, ...]
     """Policy specs, the evaluated one first, then the baselines."""
     model: str
-    """CE checkpoint (used by the "ce" policy)."""
+    """CE checkpoint (used by the policies of MODEL_POLICIES)."""
     ks: tuple[int, ...] = (1, 3, 5)
     seed: int = 0
     max_plans: int = 2000
@@ -52,7 +53,7 @@ class EvaluationSettings:
             "split": split.name,
             "split_sha256": split.sha256,
             "policies": list(self.policies),
-            "model_sha256": file_sha256(self.model) if "ce" in self.policies else None,
+            "model_sha256": file_sha256(self.model) if set(self.policies) & set(MODEL_POLICIES) else None,
             "ks": list(self.ks),
             "seed": self.seed,
             "max_plans": self.max_plans,
