@@ -257,12 +257,14 @@ def build_parser() -> argparse.ArgumentParser:
     from cograsp_ms.dataset import cli as dataset_cli
     from cograsp_ms.demos import cli as demos_cli
     from cograsp_ms.evaluation import cli as evaluation_cli
+    from cograsp_ms.procedural import cli as procedural_cli
 
     dataset_cli.add_parsers(sub, _add_output)
     ce_cli.add_parsers(sub, _add_output)
     evaluation_cli.add_parsers(sub, _add_output)
     demos_cli.add_parsers(sub, _add_output)
     results_cli.add_parsers(sub, _add_output)
+    procedural_cli.add_parsers(sub, _add_output)
 
     for command in sub.choices.values():
         command.add_argument("--json", action="store_true", help="print one JSON object as the last line")

@@ -17,7 +17,8 @@ from pathlib import Path
 from cograsp_ms.scenario import Scenario, yaw_grid
 from cograsp_ms.specs import MAX_ORIENTATIONS, SpecError, _Fields, _read_json, load_object, load_scene, resolve
 
-SPLIT_FIELDS = ("name", "description", "groups")
+SPLIT_FIELDS = ("name", "description", "generator", "groups")
+"""`generator`: what wrote a generated split (cograsp procedural: its version and parameters), kept for people."""
 MAX_SCENARIOS = 100_000
 """Largest split (170 times `train`); a bigger study is several split files and datasets."""
 GROUP_FIELDS = ("scenes", "objects", "tables", "yaws", "yaw_indices")
