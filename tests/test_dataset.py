@@ -269,3 +269,31 @@ def test_damaged_datasets_are_refused_in_one_line_by_every_reader(smoke_dataset,
         assert sorted(p.name for p in tmp_path.iterdir()) == before  # nothing written
     # without --verify the cheap checks still catch a missing group
     assert main(["dataset-info", str(tmp_path / "deleted.h5")]) == 2 and "damaged dataset" in capsys.readouterr().err
+
+
+def test_merged_dataset_holds_every_input_in_order_and_refuses_files_made_otherwise(smoke_dataset, tmp_path, capsys):
+    import shutil
+
+    from cograsp_ms.cli import main
+    from cograsp_ms.dataset.store import content_sha256, verify
+
+    path, summary = smoke_dataset
+    copy = tmp_path / "copy.h5"
+    shutil.copy(path, copy)
+    out = tmp_path / "merged.h5"
+    assert main(["merge-datasets", str(path), str(copy), "--out", str(out), "--json"]) == 0
+    merged = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    n = summary["scenarios"]
+    assert merged["scenarios"] == 2 * n and verify(out) == merged["content_sha256"]
+    with h5py.File(path, "r") as a, h5py.File(out, "r") as m:
+        records = [{k: a["scenarios"][name][k][()] for k in ("map", "G", "handle", "S", "reason")} for name in sorted(a["scenarios"])]
+        assert merged["content_sha256"] == content_sha256(records + records)
+        copied, original = m["scenarios"][f"{n:06d}"].attrs, a["scenarios"]["000000"].attrs
+        assert sorted(copied) == sorted(original) and all(np.array_equal(copied[k], original[k]) for k in original)
+        assert [s["content_sha256"] for s in json.loads(m.attrs["merged_from"])] == [summary["content_sha256"]] * 2
+    with h5py.File(copy, "a") as f:
+        f.attrs["map_size"] = 112
+    assert main(["merge-datasets", str(path), str(copy), "--out", str(tmp_path / "other.h5")]) == 2
+    assert "map_size differs" in capsys.readouterr().err and not (tmp_path / "other.h5").exists()
+    assert main(["merge-datasets", str(path), str(out), "--out", str(out)]) == 2
+    assert "is one of the inputs" in capsys.readouterr().err

@@ -1,4 +1,4 @@
-"""The dataset subcommands of `cograsp`: `generate` and `dataset-info` (parsers and handlers;
+"""The dataset subcommands of `cograsp`: `generate`, `merge-datasets` and `dataset-info` (parsers and handlers;
 cograsp_ms/cli.py adds them beside the others)."""
 
 from __future__ import annotations
@@ -26,11 +26,25 @@ def add_parsers(sub, add_output) -> None:
     generate.add_argument("--overwrite", action="store_true", help="replace a file or unfinished run of other settings at --out")
     generate.set_defaults(handler=_generate)
 
+    merge = sub.add_parser("merge-datasets", help="one dataset file from several made with the same settings (e.g. train + procedural)")
+    merge.add_argument("inputs", nargs="+", help="dataset .h5 files, in the order their scenarios are to appear")
+    add_output(merge, "--out", required=True, help="HDF5 file to write")
+    merge.set_defaults(handler=_merge)
+
     info = sub.add_parser("dataset-info", help="what a dataset file holds (counts, m, feasibility, reasons) and a contact sheet")
     info.add_argument("file", help="dataset .h5")
     info.add_argument("--verify", action="store_true", help="check every scenario group against the file's content_sha256 (reads all records)")
     add_output(info, "--plot", help="PNG contact sheet: maps with their candidates and one feasible pair")
     info.set_defaults(handler=_dataset_info)
+
+
+def _merge(args) -> dict:
+    from cograsp_ms.dataset.merge import merge_datasets
+
+    summary = merge_datasets(args.inputs, args.out)
+    if not args.json:
+        print(f"{args.out}: {summary['scenarios']} scenarios from {len(args.inputs)} files; content_sha256 {summary['content_sha256'][:16]}")
+    return summary
 
 
 def _generate(args) -> dict:

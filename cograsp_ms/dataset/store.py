@@ -93,9 +93,14 @@ def assemble(journal: Journal, count: int, file_attrs: dict) -> str:
                 for key, value in attrs.items():
                     g.attrs[key] = value
                 g.attrs["sha256"] = content_sha256([record])
-            for key, value in {**file_attrs, "content_sha256": digest.hexdigest(), "scenarios": count}.items():
-                f.attrs[key] = value if isinstance(value, (str, int, float)) else json.dumps(value)
+            write_file_attrs(f, {**file_attrs, "content_sha256": digest.hexdigest(), "scenarios": count})
     return digest.hexdigest()
+
+
+def write_file_attrs(f, attrs: dict) -> None:
+    """A dataset's file attributes: strings and numbers as they are, anything else as JSON."""
+    for key, value in attrs.items():
+        f.attrs[key] = value if isinstance(value, (str, int, float, np.integer, np.floating)) else json.dumps(value)
 
 
 def read_attrs(path: Path, remedy: str = "") -> dict:
