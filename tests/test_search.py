@@ -44,3 +44,24 @@ def test_reachable_says_whether_astar_finds_a_path(ka, kb):
         assert exists == (len(path) > 0)
         answers.append(exists)
     assert 0.15 < np.mean(answers) < 0.85
+
+
+@pytest.mark.parametrize("ka, kb", [(3, 1), (3, 3)])
+def test_the_union_of_the_modes_has_a_path_wherever_the_swinging_search_has_one(ka, kb):
+    """The planner's pre-check for swinging searches (TransportPlanner._reaches) floods each
+    robot's modes merged into one mask, swings free: every path of the search with modes is
+    a path there, so "no path in the union" may end a search. On 300 random problems it
+    never misses a path, and it does end some searches that have none."""
+    rng = np.random.default_rng(7 + ka * kb)
+    workspace = Workspace()
+    ended = 0
+    for _ in range(300):
+        modes_a, modes_b, allowed, start, h_cell, h_plane = _random_problem(rng, ka, kb)
+        states = ka * kb * modes_a[0].size
+        exists = reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, workspace.stamp, workspace.next(states))
+        union_a, union_b = modes_a.max(axis=0, keepdims=True), modes_b.max(axis=0, keepdims=True)
+        union_start = np.array([*start[:3], 0, 0])
+        relaxed = reachable(union_a, union_b, np.ones((1, 1), np.uint8), union_start, h_cell, h_plane, workspace.stamp, workspace.next(states))
+        assert relaxed or not exists
+        ended += not relaxed
+    assert ended > 30

@@ -365,12 +365,13 @@ class TransportPlanner:
                 return cell
         return None
 
-    def _search_args(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stack_b) -> tuple:
+    def _search_args(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks) -> tuple:
         """The arguments `astar` and `reachable` share, for candidates a and b (None: the
         object alone) from `cell` with both bases unswung, on the lattice or its 2x pooling;
-        `stack_b` replaces b's masks."""
+        `stacks` (a's, b's; either None) replace their masks."""
         k = 2 if coarse else 1
-        stack_a = self._stack(a, flexible, coarse)
+        stack_a, stack_b = (None, None) if stacks is None else stacks
+        stack_a = self._stack(a, flexible, coarse) if stack_a is None else stack_a
         stack_b = self._stack(b, flexible, coarse) if stack_b is None else stack_b
         start = [min(c // k, n - 1) for c, n in zip(cell, stack_a.shape[1:])]
         start += [self._start_layer(stack_a), self._start_layer(stack_b)]
@@ -380,7 +381,7 @@ class TransportPlanner:
 
     def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, stack_b=None) -> np.ndarray:
         """A* states of a cheapest path (search.astar) on the lattice; empty if there is none."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, False, stack_b)
+        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, False, (None, stack_b))
         lat, w = self.lattice, self._workspace
         return astar(
             stack_a,
@@ -402,9 +403,31 @@ class TransportPlanner:
 
     def _reaches(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False) -> bool:
         """Is there a path at all (search.reachable: the answer `_search` would give, without
-        ordering the states by cost)? On the 2x pooling, no path proves none on the lattice."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, coarse, None)
+        ordering the states by cost)? On the 2x pooling, no path proves none on the lattice.
+        A swinging search floods the union of each robot's modes first (a cell free in any
+        mode, swings free and any pair of modes allowed): every swinging path is a path
+        there, so no path there proves none, over a ninth of the states (in tight scenes
+        most swinging pairs end here)."""
+        if flexible and not self._flood(a, b, True, _RIGID, cell, coarse, (self._union(a, coarse), self._union(b, coarse))):
+            return False
+        return self._flood(a, b, flexible, allowed, cell, coarse)
+
+    def _flood(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks=None) -> bool:
+        """search.reachable for candidates a and b (`stacks` replacing their masks), with the
+        heuristics of their `flexible` stacks."""
+        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, coarse, stacks)
         return reachable(stack_a, stack_b, allowed, start, h_cell, h_plane, self._workspace.stamp, epoch)
+
+    def _union(self, i: int | None, coarse: bool) -> np.ndarray:
+        """(1, T, Y, X): candidate i's swinging stack free in any mode (the object's mask for None)."""
+        if i is None:
+            return self._stack(None, False, coarse)
+        key = (self._level, i, "union", coarse)
+        union = self._pooled.get(key)
+        if union is None:
+            union = self._stack(i, True, coarse).max(axis=0, keepdims=True)
+            self._pooled.put(key, union)
+        return union
 
     def single_feasible(self, i: int) -> bool:
         """Can candidate i's base, attached alone to the object (swinging if it must), carry
