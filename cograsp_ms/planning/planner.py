@@ -365,10 +365,10 @@ class TransportPlanner:
                 return cell
         return None
 
-    def _search_args(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks) -> tuple:
+    def _search_args(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks, costs: bool) -> tuple:
         """The arguments `astar` and `reachable` share, for candidates a and b (None: the
         object alone) from `cell` with both bases unswung, on the lattice or its 2x pooling;
-        `stacks` (a's, b's; either None) replace their masks."""
+        `stacks` (a's, b's; either None) replace their masks; `costs`: for A* (Workspace.next)."""
         k = 2 if coarse else 1
         stack_a, stack_b = (None, None) if stacks is None else stacks
         stack_a = self._stack(a, flexible, coarse) if stack_a is None else stack_a
@@ -376,12 +376,12 @@ class TransportPlanner:
         start = [min(c // k, n - 1) for c, n in zip(cell, stack_a.shape[1:])]
         start += [self._start_layer(stack_a), self._start_layer(stack_b)]
         h_plane = np.maximum(self._plane_heuristic(a, flexible, coarse), self._plane_heuristic(b, flexible, coarse))
-        epoch = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size)
+        epoch = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size, costs)
         return stack_a, stack_b, allowed, np.array(start), self._cell_heuristic(coarse), h_plane, epoch
 
     def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, stack_b=None) -> np.ndarray:
         """A* states of a cheapest path (search.astar) on the lattice; empty if there is none."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, False, (None, stack_b))
+        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, False, (None, stack_b), True)
         lat, w = self.lattice, self._workspace
         return astar(
             stack_a,
@@ -415,14 +415,18 @@ class TransportPlanner:
     def _flood(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks=None) -> bool:
         """search.reachable for candidates a and b (`stacks` replacing their masks), with the
         heuristics of their `flexible` stacks."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, coarse, stacks)
+        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, coarse, stacks, False)
         return reachable(stack_a, stack_b, allowed, start, h_cell, h_plane, self._workspace.stamp, epoch)
 
     def _union(self, i: int | None, coarse: bool) -> np.ndarray:
-        """(1, T, Y, X): candidate i's swinging stack free in any mode (the object's mask for None)."""
+        """(1, T, Y, X): candidate i's swinging stack free in any mode (the object's mask for
+        None). Kept with the poolings on the 2x pooling, which every pair with i floods; on
+        the lattice only a single robot's search asks, once."""
         if i is None:
             return self._stack(None, False, coarse)
-        key = (self._level, i, "union", coarse)
+        if not coarse:
+            return self._stack(i, True).max(axis=0, keepdims=True)
+        key = (self._level, i, "union")
         union = self._pooled.get(key)
         if union is None:
             union = self._stack(i, True, coarse).max(axis=0, keepdims=True)

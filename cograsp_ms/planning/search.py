@@ -55,14 +55,17 @@ class Workspace:
         self.stamp = np.zeros(0, dtype=np.uint16)
         self.epoch = 0
 
-    def next(self, states: int) -> int:
+    def next(self, states: int, costs: bool = True) -> int:
         """The epoch of a new search over `states` states: stamp 2 * epoch marks a state
-        reached by it, 2 * epoch + 1 one it has expanded."""
+        reached by it, 2 * epoch + 1 one it has expanded. `costs`: the search is A*, which
+        needs `g` and `move` too (an existence flood needs only the stamps: on a fallback
+        lattice's swinging state space, 220 MB where all three take 770 MB)."""
         if len(self.stamp) < states:
-            self.g = np.empty(states, dtype=np.float32)
-            self.move = np.empty(states, dtype=np.uint8)
             self.stamp = np.zeros(states, dtype=np.uint16)
             self.epoch = 0
+        if costs and len(self.g) < states:
+            self.g = np.empty(states, dtype=np.float32)  # read only where this search's stamps say it wrote
+            self.move = np.empty(states, dtype=np.uint8)
         self.epoch += 1
         if 2 * self.epoch + 1 > np.iinfo(np.uint16).max:
             self.stamp[:] = 0
