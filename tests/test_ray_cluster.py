@@ -6,6 +6,7 @@ instance beside it."""
 
 import json
 import os
+import secrets
 import shutil
 import signal
 import socket
@@ -50,6 +51,12 @@ def _answers(port: int) -> bool:
 def cluster(tmp_path_factory):
     logs = tmp_path_factory.mktemp("ray_logs")
     temp = Path(f"/tmp/cograsp_ray_{os.getpid()}")  # short: Ray's socket paths live under it
+    # Ray's token authentication (on by default): one token for the nodes and every client,
+    # as a user copies it to each machine (README), here a file of the test's own
+    token = logs / "auth_token"
+    token.write_text(secrets.token_hex(32))
+    saved = os.environ.get("RAY_AUTH_TOKEN_PATH")
+    os.environ["RAY_AUTH_TOKEN_PATH"] = str(token)
     port = _free_port()
     head = _node(["--head", "--port", str(port), "--include-dashboard", "false", "--temp-dir", str(temp)], logs / "head.log")
     nodes = [head]
@@ -76,6 +83,10 @@ def cluster(tmp_path_factory):
             except ProcessLookupError:
                 pass
         shutil.rmtree(temp, ignore_errors=True)
+        if saved is None:
+            os.environ.pop("RAY_AUTH_TOKEN_PATH")
+        else:
+            os.environ["RAY_AUTH_TOKEN_PATH"] = saved
 
 
 def _label_workers() -> list[int]:
