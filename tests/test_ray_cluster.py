@@ -55,8 +55,8 @@ def cluster(tmp_path_factory):
     # as a user copies it to each machine (README), here a file of the test's own
     token = logs / "auth_token"
     token.write_text(secrets.token_hex(32))
-    saved = os.environ.get("RAY_AUTH_TOKEN_PATH")
-    os.environ["RAY_AUTH_TOKEN_PATH"] = str(token)
+    env = pytest.MonkeyPatch()
+    env.setenv("RAY_AUTH_TOKEN_PATH", str(token))
     port = _free_port()
     head = _node(["--head", "--port", str(port), "--include-dashboard", "false", "--temp-dir", str(temp)], logs / "head.log")
     nodes = [head]
@@ -83,10 +83,7 @@ def cluster(tmp_path_factory):
             except ProcessLookupError:
                 pass
         shutil.rmtree(temp, ignore_errors=True)
-        if saved is None:
-            os.environ.pop("RAY_AUTH_TOKEN_PATH")
-        else:
-            os.environ["RAY_AUTH_TOKEN_PATH"] = saved
+        env.undo()
 
 
 def _label_workers() -> list[int]:

@@ -420,17 +420,15 @@ class TransportPlanner:
 
     def _union(self, i: int | None, coarse: bool) -> np.ndarray:
         """(1, T, Y, X): candidate i's swinging stack free in any mode (the object's mask for
-        None). Kept with the poolings on the 2x pooling, which every pair with i floods; on
-        the lattice only a single robot's search asks, once."""
+        None), kept beside the stacks it comes from (the 2x poolings or the masks): every
+        pair with i floods it on both."""
         if i is None:
             return self._stack(None, False, coarse)
-        if not coarse:
-            return self._stack(i, True).max(axis=0, keepdims=True)
-        key = (self._level, i, "union")
-        union = self._pooled.get(key)
+        cache, key = (self._pooled if coarse else self._unpacked), (self._level, "union", i, coarse)
+        union = cache.get(key)
         if union is None:
             union = self._stack(i, True, coarse).max(axis=0, keepdims=True)
-            self._pooled.put(key, union)
+            cache.put(key, union)
         return union
 
     def single_feasible(self, i: int) -> bool:
