@@ -36,11 +36,8 @@ def test_reachable_says_whether_astar_finds_a_path(ka, kb):
     for _ in range(300):
         modes_a, modes_b, allowed, start, h_cell, h_plane = _random_problem(rng, ka, kb)
         states = ka * kb * modes_a[0].size
-        epoch = workspace.next(states)
-        path = astar(
-            modes_a, modes_b, allowed, swing, swing, start, h_cell, h_plane, 1.0, 0.3, 1.0, workspace.g, workspace.move, workspace.stamp, epoch
-        )
-        exists = reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, workspace.stamp, workspace.next(states))
+        path = astar(modes_a, modes_b, allowed, swing, swing, start, h_cell, h_plane, 1.0, 0.3, 1.0, *workspace.next(states))
+        exists = reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, *workspace.next(states, costs=False))
         assert exists == (len(path) > 0)
         answers.append(exists)
     assert 0.15 < np.mean(answers) < 0.85
@@ -58,10 +55,26 @@ def test_the_union_of_the_modes_has_a_path_wherever_the_swinging_search_has_one(
     for _ in range(300):
         modes_a, modes_b, allowed, start, h_cell, h_plane = _random_problem(rng, ka, kb)
         states = ka * kb * modes_a[0].size
-        exists = reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, workspace.stamp, workspace.next(states))
+        exists = reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, *workspace.next(states, costs=False))
         union_a, union_b = modes_a.max(axis=0, keepdims=True), modes_b.max(axis=0, keepdims=True)
         union_start = np.array([*start[:3], 0, 0])
-        relaxed = reachable(union_a, union_b, np.ones((1, 1), np.uint8), union_start, h_cell, h_plane, workspace.stamp, workspace.next(states))
+        relaxed = reachable(union_a, union_b, np.ones((1, 1), np.uint8), union_start, h_cell, h_plane, *workspace.next(states, costs=False))
         assert relaxed or not exists
         ended += not relaxed
     assert ended > 30
+
+
+def test_the_searches_refuse_workspace_arrays_smaller_than_their_state_space():
+    """An array read from the Workspace before `next` grew it would be written past its end
+    (numba does not check bounds): the kernels refuse it instead of corrupting the heap."""
+    rng = np.random.default_rng(3)
+    modes_a, modes_b, allowed, start, h_cell, h_plane = _random_problem(rng, 3, 3)
+    workspace = Workspace()
+    small = workspace.stamp  # taken before the search's `next`: empty
+    _, epoch = workspace.next(9 * modes_a[0].size, costs=False)
+    with pytest.raises(ValueError, match="fewer than the states"):
+        reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, small, epoch)
+    swing = np.full(3, 0.5)
+    g, move, stamp, epoch = workspace.next(9 * modes_a[0].size)
+    with pytest.raises(ValueError, match="smaller than the state space"):
+        astar(modes_a, modes_b, allowed, swing, swing, start, h_cell, h_plane, 1.0, 0.3, 1.0, g[:5], move, stamp, epoch)

@@ -368,7 +368,7 @@ class TransportPlanner:
     def _search_args(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks, costs: bool) -> tuple:
         """The arguments `astar` and `reachable` share, for candidates a and b (None: the
         object alone) from `cell` with both bases unswung, on the lattice or its 2x pooling;
-        `stacks` (a's, b's; either None) replace their masks; `costs`: for A* (Workspace.next)."""
+        `stacks` (a's, b's; either None) replace their masks; `costs`: for A* (the last item, the workspace's arrays: Workspace.next)."""
         k = 2 if coarse else 1
         stack_a, stack_b = (None, None) if stacks is None else stacks
         stack_a = self._stack(a, flexible, coarse) if stack_a is None else stack_a
@@ -376,13 +376,13 @@ class TransportPlanner:
         start = [min(c // k, n - 1) for c, n in zip(cell, stack_a.shape[1:])]
         start += [self._start_layer(stack_a), self._start_layer(stack_b)]
         h_plane = np.maximum(self._plane_heuristic(a, flexible, coarse), self._plane_heuristic(b, flexible, coarse))
-        epoch = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size, costs)
-        return stack_a, stack_b, allowed, np.array(start), self._cell_heuristic(coarse), h_plane, epoch
+        work = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size, costs)
+        return stack_a, stack_b, allowed, np.array(start), self._cell_heuristic(coarse), h_plane, work
 
     def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, stack_b=None) -> np.ndarray:
         """A* states of a cheapest path (search.astar) on the lattice; empty if there is none."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, False, (None, stack_b), True)
-        lat, w = self.lattice, self._workspace
+        stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, flexible, allowed, cell, False, (None, stack_b), True)
+        lat = self.lattice
         return astar(
             stack_a,
             stack_b,
@@ -395,10 +395,7 @@ class TransportPlanner:
             lat.step,
             lat.yaw_step,
             self.config.yaw_radius,
-            w.g,
-            w.move,
-            w.stamp,
-            epoch,
+            *work,
         )
 
     def _reaches(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False) -> bool:
@@ -415,8 +412,8 @@ class TransportPlanner:
     def _flood(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks=None) -> bool:
         """search.reachable for candidates a and b (`stacks` replacing their masks), with the
         heuristics of their `flexible` stacks."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, epoch = self._search_args(a, b, flexible, allowed, cell, coarse, stacks, False)
-        return reachable(stack_a, stack_b, allowed, start, h_cell, h_plane, self._workspace.stamp, epoch)
+        stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, flexible, allowed, cell, coarse, stacks, False)
+        return reachable(stack_a, stack_b, allowed, start, h_cell, h_plane, *work)
 
     def _union(self, i: int | None, coarse: bool) -> np.ndarray:
         """(1, T, Y, X): candidate i's swinging stack free in any mode (the object's mask for

@@ -55,11 +55,13 @@ class Workspace:
         self.stamp = np.zeros(0, dtype=np.uint16)
         self.epoch = 0
 
-    def next(self, states: int, costs: bool = True) -> int:
-        """The epoch of a new search over `states` states: stamp 2 * epoch marks a state
-        reached by it, 2 * epoch + 1 one it has expanded. `costs`: the search is A*, which
-        needs `g` and `move` too (an existence flood needs only the stamps: on a fallback
-        lattice's swinging state space, 220 MB where all three take 770 MB)."""
+    def next(self, states: int, costs: bool = True) -> tuple:
+        """The trailing arguments of a new search over `states` states: `(g, move, stamp,
+        epoch)` for `astar`, `(stamp, epoch)` for `reachable` (`costs` False: an existence
+        flood needs only the stamps; on a fallback lattice's swinging state space, 220 MB
+        where all three take 770 MB). Stamp 2 * epoch marks a state reached by the search,
+        2 * epoch + 1 one it has expanded. The arrays are taken after they are grown: one
+        read before this call may be too small for the search (the kernels refuse it)."""
         if len(self.stamp) < states:
             self.stamp = np.zeros(states, dtype=np.uint16)
             self.epoch = 0
@@ -70,7 +72,7 @@ class Workspace:
         if 2 * self.epoch + 1 > np.iinfo(np.uint16).max:
             self.stamp[:] = 0
             self.epoch = 1
-        return self.epoch
+        return (self.g, self.move, self.stamp, self.epoch) if costs else (self.stamp, self.epoch)
 
 
 @numba.njit(cache=True)
@@ -195,6 +197,8 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
     kb = modes_b.shape[0]
     plane = ny * nx
     layer = nt * plane
+    if min(g.shape[0], move.shape[0], stamp.shape[0]) < ka * kb * layer:
+        raise ValueError("astar: the workspace's arrays are smaller than the state space")
     seen, done = np.uint16(2 * epoch), np.uint16(2 * epoch + 1)
     keys = np.empty(1 << 16)
     vals = np.empty(1 << 16, dtype=np.int64)
@@ -260,6 +264,8 @@ def reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, stamp, epoch):
     kb = modes_b.shape[0]
     plane = ny * nx
     layer = nt * plane
+    if stamp.shape[0] < ka * kb * layer:
+        raise ValueError("reachable: the workspace's stamps are fewer than the states")
     seen = np.uint16(2 * epoch)
     t0, y0i, x0i, a0, b0 = start
     if not (modes_a[a0, t0, y0i, x0i] and modes_b[b0, t0, y0i, x0i] and allowed[a0, b0]):
