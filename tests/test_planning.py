@@ -288,12 +288,6 @@ def test_candidates_that_fail_alone_in_a_narrow_door_are_tried_on_the_finer_latt
     assert oracle.planner._narrow and not FeasibilityOracle(Scenario.load("train_a", "long_bar", 0, 0)).planner._narrow
     plan, reason = oracle.plan(10, 39)
     assert reason == "ok_swing" and oracle.planner.on_fine_lattice(39) and plan.verify(scenario).ok
-    # finer only within a base's reach of the door (x 3.85-4.15, y 2.135-2.865): under half the map
-    fine = oracle.planner.fine
-    (wy, wx), (ny, nx) = fine.window, fine.lattice.shape[1:]
-    xs, ys = fine.lattice.xs()[wx], fine.lattice.ys()[wy]
-    assert xs[0] <= 3.85 - 1.3 and xs[-1] >= 4.15 + 1.3 and ys[0] <= 2.135 - 1.3 and ys[-1] >= 2.865 + 1.3
-    assert len(xs) * len(ys) < 0.5 * nx * ny
     out = tmp_path / "door.json"
     timed(plan).write(out)
     assert check_trajectory_file(out, ASSET_DIR / "scenes" / "tight_door.json", ASSET_DIR / "objects" / "l_panel.json") == []

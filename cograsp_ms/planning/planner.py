@@ -18,9 +18,8 @@ Algorithm (why it is fast enough to label every pair of a scenario):
    own masks only within FALLBACK_WINDOW of the start, this lattice's elsewhere: bases
    wedged between a table and a wall); if it passes there its pairs are planned on it. In
    a passage too narrow for the object to keep one lattice step of room on every side, a
-   candidate that fails alone is tried again on the lattice twice as fine within a base's
-   reach of the narrow spots (`fine`): there a centimetre of the lattice's coarseness can
-   decide.
+   candidate that fails alone is tried again on the lattice twice as fine everywhere
+   (`fine`): there a centimetre of the lattice's coarseness can decide.
 3. For the rest, compiled A* over the AND-ed masks from the start pose to the goal disc,
    once a path is known to exist: first on a 2x coarser lattice whose cells are free if
    any of their eight fine cells is (optimistic, so "no coarse path" proves "no fine path"
@@ -57,7 +56,7 @@ Bezier coordinates and the dense check adds base against base. Where swinging fo
 squeeze through (a 0.9 m corridor with a turn), a centimetre decides: a pair that fails
 here although each of its candidates gets through alone, one of them only by swinging (or
 any pair that fails here, where the object's passage is narrow), is searched again on the
-lattice twice as fine (`fine`: everywhere, or near the narrow spots where there are some).
+lattice twice as fine everywhere (`fine`).
 """
 
 from __future__ import annotations
@@ -214,50 +213,19 @@ class TransportPlanner:
 
     @cached_property
     def fine(self) -> TransportPlanner:
-        """The same planner on the fallback lattice, built on first need: where the object's
-        passage is narrow (`_narrow`), finer only within reach of its narrow spots
-        (`_narrow_spots`; this planner's masks carried over elsewhere, a third to a half of
-        the masks' cost in the tight scenes); elsewhere finer everywhere (pairs that must
+        """The same planner on the fallback lattice, built on first need (pairs that must
         swing through a passage this lattice cannot resolve)."""
-        spots = self._narrow_spots if self._narrow else None
-        return self._fallback(None if spots is None else self._fallback_window(*spots))
+        return self._fallback(None)
 
     @cached_property
     def fine_start(self) -> TransportPlanner:
         """The fallback lattice finer only within FALLBACK_WINDOW of the start, where bases
         start wedged; this planner's masks carried over elsewhere (an eighth of the masks'
         cost there)."""
-        x, y, _ = self.start
-        return self._fallback(self._fallback_window((x, x), (y, y), FALLBACK_WINDOW))
-
-    def _fallback_window(self, xs: tuple[float, float], ys: tuple[float, float], margin: float) -> tuple[slice, slice]:
-        """Planar slices of the fallback lattice's cells within `margin` (m, in x and in y)
-        of the box `xs` x `ys`."""
-        lat = Lattice.covering(
-            self.scenario.scene.bounds, self.config.planar_cells, self.config.cell_budget, self.config.refine * self.config.fallback_refine
-        )
-        (x0, x1), (y0, y1) = xs, ys
-        ix = np.flatnonzero(np.abs(lat.xs() - (x0 + x1) / 2) <= (x1 - x0) / 2 + margin)
-        iy = np.flatnonzero(np.abs(lat.ys() - (y0 + y1) / 2) <= (y1 - y0) / 2 + margin)
-        return (slice(iy[0], iy[-1] + 1), slice(ix[0], ix[-1] + 1))
-
-    @cached_property
-    def _narrow_spots(self) -> tuple[tuple[float, float], tuple[float, float], float] | None:
-        """Where the object passes with less than a lattice step to spare: the box (x and y
-        ranges, m) of its free cells farther than a cell from every roomy one (`_roomy`, at
-        the same yaw: doors it barely fits, not the band along every wall), and how far a
-        base (or the object) can reach from the object's centre there, plus a cell: the
-        fallback lattice resolves every pose with a body in that box. None if there is none."""
-        free = self.space.object_free.astype(bool)
-        spots = (free & ~ndimage.binary_dilation(self._roomy.astype(bool), np.ones((1, 3, 3), dtype=bool))).any(axis=0)
-        if not spots.any():
-            return None
-        lat, obj = self.lattice, self.scenario.obj
-        iy, ix = np.nonzero(spots)
-        handle = max(float(np.hypot(*h.position)) for h in obj.handles)
-        base = handle + robot_model.GRASP_RADIUS + float(np.hypot(*robot_model.FOOTPRINT)) / 2
-        reach = max(self.space.object_body.radius, base) + lat.step
-        return (lat.x0 + lat.step * ix.min(), lat.x0 + lat.step * ix.max()), (lat.y0 + lat.step * iy.min(), lat.y0 + lat.step * iy.max()), reach
+        lat, (x, y, _) = self.fine.lattice, self.start
+        ix = np.flatnonzero(np.abs(lat.xs() - x) <= FALLBACK_WINDOW)
+        iy = np.flatnonzero(np.abs(lat.ys() - y) <= FALLBACK_WINDOW)
+        return self._fallback((slice(iy[0], iy[-1] + 1), slice(ix[0], ix[-1] + 1)))
 
     def _fallback(self, window) -> TransportPlanner:
         refine = self.config.refine * self.config.fallback_refine
@@ -504,20 +472,14 @@ class TransportPlanner:
     @cached_property
     def _narrow(self) -> bool:
         """Does the object alone get to the goal only through cells with less than one
-        lattice step of room to spare (`_roomy` leaves no way)? Then a candidate's failure
-        alone may come from this lattice's coarseness."""
+        lattice step of room to spare (its mask eroded by a cell in x and y leaves no way)?
+        Then a candidate's failure alone may come from this lattice's coarseness."""
         if self.config.fallback_refine <= 1:
             return False
-        roomy = self._roomy
+        free = self.space.object_free
+        roomy = self.space.derived(("eroded",), lambda: ndimage.binary_erosion(free, np.ones((1, 3, 3), dtype=bool)).astype(np.uint8))
         to_go = self._cost_to_go(("roomy",), lambda: roomy, coarse=False)
         return not any(roomy[cell] and np.isfinite(to_go[cell]) for cell in self._start_corners)
-
-    @cached_property
-    def _roomy(self) -> np.ndarray:
-        """(T, Y, X) uint8: the object's free cells with a free cell on every side in x and y
-        (its mask eroded by a cell)."""
-        free = self.space.object_free
-        return self.space.derived(("eroded",), lambda: ndimage.binary_erosion(free, np.ones((1, 3, 3), dtype=bool)).astype(np.uint8))
 
     @cached_property
     def _object_reaches_goal(self) -> bool:
