@@ -11,7 +11,8 @@ trajectory synthesis and dense verification of every feasible pair; per pair it 
 by the m (m - 1) ordered pairs. "cpu_seconds" is the process's CPU time, which other
 processes sharing the core do not inflate as they do the wall time. "peak_rss_bytes" (per
 scenario: so far) is the process's peak resident memory; "labels_sha256" of a scenario is a
-digest of its labels and reasons, to compare the labels of two versions.
+digest of its labels and reasons, to compare the labels of two versions. Each scenario's
+line goes to stderr as it is done (a tight run takes an hour).
 --clearances OBJECT BASE plans with those clearances (m) instead of the configured ones.
 Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight] [--clearances OBJECT BASE]
 """
@@ -19,6 +20,7 @@ Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--ti
 import argparse
 import hashlib
 import json
+import sys
 import time
 from dataclasses import replace
 
@@ -75,6 +77,8 @@ def main():
                 peak_rss_bytes=peak_rss_bytes(),
             )
         )
+        row = rows[-1]
+        print(json.dumps({k: row[k] for k in ("scene", "object", "table", "yaw", "m", "feasible", "cpu_seconds")}), file=sys.stderr, flush=True)
     per_pair = np.array([r["ms_per_pair"] for r in rows])
     total_pairs = sum(r["pairs"] for r in rows)
     print(
