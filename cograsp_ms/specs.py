@@ -125,7 +125,8 @@ class SceneSpec:
     rooms: tuple[Room, ...]
     passages: tuple[Passage, ...]
     tables: tuple[Table, ...]
-    parking: tuple[tuple[float, float, float], tuple[float, float, float]]
+    parking: tuple[tuple[float, float, float], ...]
+    """At least two base poses; a task with n robots starts them at the first n."""
     orientations: int
     source: str
 
@@ -380,8 +381,8 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
     )
     tables = _tables(f, area, shapely.union_all([Polygon(w) for w in walls]) if walls else Polygon())
     raw_parking = f.array("parking")
-    if len(raw_parking) != 2:
-        f.fail("parking", "expected two robot poses [x, y, yaw]")
+    if len(raw_parking) < 2:
+        f.fail("parking", "expected at least two robot poses [x, y, yaw]")
     parking = tuple(f.vector(f"parking[{i}]", p, 3) for i, p in enumerate(raw_parking))
     for i, pose in enumerate(parking):
         f.inside(f"parking[{i}]", robot_model.footprint_polygon(pose), area, "robot footprint")

@@ -33,16 +33,17 @@ COLLISION_FORCE = 1.0
 class CoGraspTransportEnv(BaseEnv):
     """
     **Task Description:**
-    Two Dingo-O omnidirectional bases with Kinova Gen3-lite arms must grasp a flat panel
-    resting on a table by two of its vertical handles, lift it to the 0.45 m carry
+    Two (or three: `robot_uids=("dingo_gen3lite",) * 3`) Dingo-O omnidirectional bases with
+    Kinova Gen3-lite arms must grasp a flat panel resting on a table by its vertical
+    handles, one each, lift it to the 0.45 m carry
     height and carry it through the passages to the centre of the nearest free room on
     the other side of the corridor. Grasps hold by friction only. The scenario (scene,
     object, table, yaw) comes from spec files (docs/FORMATS.md).
 
     **Randomizations:**
     - none inside a scenario: the object starts on its table at the scenario's yaw; the
-      robots start at `robot_poses` (a grasp pair's base poses) or at the scene's parking
-      poses. Vary the scenario through the env kwargs or `reset(options=dict(scenario=...,
+      robots start at `robot_poses` (a grasp pair's base poses) or at the scene's first
+      parking poses, one a robot. Vary the scenario through the env kwargs or `reset(options=dict(scenario=...,
       reconfigure=True))`.
 
     **Success Conditions:**
@@ -50,8 +51,8 @@ class CoGraspTransportEnv(BaseEnv):
       and neither it nor a base touches a wall (`collision` fails the episode).
     """
 
-    SUPPORTED_ROBOTS = [("dingo_gen3lite", "dingo_gen3lite")]
-    agent: MultiAgent[tuple[DingoGen3Lite, DingoGen3Lite]]
+    SUPPORTED_ROBOTS = [("dingo_gen3lite",) * 2, ("dingo_gen3lite",) * 3]
+    agent: MultiAgent[tuple[DingoGen3Lite, ...]]
 
     goal_tolerance = success.GOAL_TOLERANCE
     upright_cos = np.cos(np.deg2rad(success.UPRIGHT_DEG))
@@ -74,7 +75,12 @@ class CoGraspTransportEnv(BaseEnv):
         self.map_size = int(map_size)
         """Side of the top-down map image in pixels (the CE model's input)."""
         self.scenario = changed_scenario(None, dict(scene=scene, object=object, table=table, yaw=yaw, yaw_rad=yaw_rad))
-        self.robot_poses = None if robot_poses is None else checked_robot_poses(self.scenario, robot_poses)
+        if isinstance(robot_uids, str) or tuple(robot_uids) not in [tuple(r) for r in self.SUPPORTED_ROBOTS]:
+            raise ValueError(f"robot_uids: expected two or three 'dingo_gen3lite', got {robot_uids!r}")
+        self.robot_count = len(robot_uids)
+        self.robot_poses = None if robot_poses is None else checked_robot_poses(self.scenario, robot_poses, self.robot_count)
+        if self.robot_poses is None:
+            self._parking()  # refused here, before a scene is built
         super().__init__(*args, robot_uids=robot_uids, **kwargs)
 
     # ------------------------------------------------------------------ configuration
@@ -96,7 +102,7 @@ class CoGraspTransportEnv(BaseEnv):
         return CameraConfig("render_camera", pose, 640, 480, 1.0, 0.05, 100)
 
     def _load_agent(self, options: dict):
-        super()._load_agent(options, [sapien.Pose(), sapien.Pose()])
+        super()._load_agent(options, [sapien.Pose() for _ in range(self.robot_count)])
 
     def _load_scene(self, options: dict):
         if "scenario" in options:
@@ -153,8 +159,8 @@ class CoGraspTransportEnv(BaseEnv):
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
         poses = options.get("robot_poses")
-        poses = checked_robot_poses(self.scenario, poses) if poses is not None else self.robot_poses
-        poses = self.scenario.scene.parking if poses is None else poses
+        poses = checked_robot_poses(self.scenario, poses, self.robot_count) if poses is not None else self.robot_poses
+        poses = self._parking() if poses is None else poses
         with torch.device(self.device):
             b = len(env_idx)
             for agent, pose in zip(self.agent.agents, poses):
@@ -167,6 +173,17 @@ class CoGraspTransportEnv(BaseEnv):
             self.object.set_pose(Pose.create_from_pq(p, q))
             self.object.set_linear_velocity(torch.zeros(b, 3))
             self.object.set_angular_velocity(torch.zeros(b, 3))
+
+    def _parking(self) -> tuple:
+        """The scene's first parking poses, one a robot; a scene listing fewer than there
+        are robots needs `robot_poses`."""
+        parking = self.scenario.scene.parking
+        if len(parking) < self.robot_count:
+            raise ValueError(
+                f"robot_poses: {self.scenario.scene.source} lists {len(parking)} parking poses for {self.robot_count} robots; "
+                "give robot_poses (kwarg or reset option) or list more under the scene's parking"
+            )
+        return parking[: self.robot_count]
 
     # ------------------------------------------------------------------ state
     @property
@@ -189,26 +206,25 @@ class CoGraspTransportEnv(BaseEnv):
         lifted = pose.p[:, 2] > self.scenario.rest_height + 0.05
         object_at_goal = dist <= self.goal_tolerance
         dropped = (~upright) | ((pose.p[:, 2] < self.scenario.rest_height - 0.05) & ~object_at_goal)
+        held = {f"grasped_by_{k}": g for k, g in enumerate(grasped)}
+        if len(grasped) == 2:
+            held["grasped_by_both"] = grasped[0] & grasped[1]
         return dict(
             success=object_at_goal & upright & ~wall_collision,
             fail=dropped | wall_collision,
             object_at_goal=object_at_goal,
             object_upright=upright,
             object_lifted=lifted,
-            grasped_by_0=grasped[0],
-            grasped_by_1=grasped[1],
-            grasped_by_both=grasped[0] & grasped[1],
+            **held,
+            grasped_by_all=torch.stack(grasped).all(dim=0),
             dropped=dropped,
             collision=wall_collision,
             goal_distance=dist,
         )
 
     def _get_obs_extra(self, info: dict):
-        obs = dict(
-            goal_pos=self._goal.repeat(self.num_envs, 1),
-            tcp_pose_0=self.agent.agents[0].tcp_pose.raw_pose,
-            tcp_pose_1=self.agent.agents[1].tcp_pose.raw_pose,
-        )
+        obs = dict(goal_pos=self._goal.repeat(self.num_envs, 1))
+        obs.update({f"tcp_pose_{k}": agent.tcp_pose.raw_pose for k, agent in enumerate(self.agent.agents)})
         if "state" in self.obs_mode:
             obs.update(object_pose=self.object.pose.raw_pose, handle_pos=self.handle_positions.flatten(1))
         return obs
@@ -219,9 +235,9 @@ class CoGraspTransportEnv(BaseEnv):
         for i, agent in enumerate(self.agent.agents):
             reach = torch.linalg.norm(handles - agent.tcp_pose.p[:, None, :], axis=2).min(dim=1).values
             reward += 1 - torch.tanh(5 * reach) + info[f"grasped_by_{i}"].float()
-        both = info["grasped_by_both"].float()
-        reward += 2 * both * info["object_lifted"].float()
-        reward += 4 * both * (1 - torch.tanh(info["goal_distance"] / 2))
+        held = info["grasped_by_all"].float()
+        reward += 2 * held * info["object_lifted"].float()
+        reward += 4 * held * (1 - torch.tanh(info["goal_distance"] / 2))
         reward[info["success"]] = 15.0
         return reward
 
@@ -261,21 +277,24 @@ def changed_scenario(current: Scenario | None, change) -> Scenario:
     )
 
 
-def checked_robot_poses(scenario: Scenario, poses) -> np.ndarray:
-    """Two finite base poses [x, y, yaw] whose footprints lie in the map, clear of walls,
+def checked_robot_poses(scenario: Scenario, poses, count: int = 2) -> np.ndarray:
+    """`count` finite base poses [x, y, yaw] whose footprints lie in the map, clear of walls,
     tables, the object and each other; a ValueError naming `robot_poses` otherwise (a pose
     inside a wall would have physics throw the base out of the map)."""
     try:
         array = np.asarray(poses.cpu() if isinstance(poses, torch.Tensor) else poses, dtype=float)
     except (TypeError, ValueError):
         array = None
-    if array is None or array.shape != (2, 3):
-        raise ValueError(f"robot_poses: expected two [x, y, yaw] poses (shape (2, 3)), got {poses!r}")
+    if array is None or array.shape != (count, 3):
+        raise ValueError(f"robot_poses: expected {count} [x, y, yaw] poses (shape ({count}, 3)), got {poses!r}")
     if not np.all(np.isfinite(array)):
         raise ValueError(f"robot_poses: poses must be finite, got {array.tolist()}")
     for i, pose in enumerate(array):
         if not scenario.base_is_free(pose):
             raise ValueError(f"robot_poses[{i}]: the base at {np.round(pose, 3).tolist()} leaves the map or overlaps a wall, a table or the object")
-    if robot_model.footprint_polygon(array[0]).intersects(robot_model.footprint_polygon(array[1])):
-        raise ValueError(f"robot_poses: the two bases overlap ({np.round(array, 3).tolist()})")
+    feet = [robot_model.footprint_polygon(pose) for pose in array]
+    for i in range(count):
+        for j in range(i + 1, count):
+            if feet[i].intersects(feet[j]):
+                raise ValueError(f"robot_poses: bases {i} and {j} overlap ({np.round(array, 3).tolist()})")
     return array

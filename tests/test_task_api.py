@@ -46,6 +46,47 @@ def test_good_robot_poses_place_both_bases():
             np.testing.assert_allclose(agent.base_pose_2d[0].numpy(), pose, atol=1e-5)
 
 
+THREE = [[0.7, 0.7, 0.0], [2.6, 0.7, 0.0], [0.7, 2.0, 0.0]]
+"""Three free base poses in `lab` (the first two its parking poses)."""
+
+
+def test_three_robots_take_their_poses_actions_and_flags_and_are_filmed(tmp_path):
+    """The task with three robots: each base starts at its pose and takes its block of a
+    flattened action, each has its TCP pose and grasp flag, RecordEpisode films it; a
+    scene with two parking poses needs `robot_poses`, three of them."""
+    from mani_skill.utils.wrappers.flatten import FlattenActionSpaceWrapper
+    from mani_skill.utils.wrappers.record import RecordEpisode
+
+    uids = ("dingo_gen3lite",) * 3
+    with pytest.raises(ValueError, match=r"^robot_poses: .*lab.json lists 2 parking poses for 3 robots"):
+        gym.make("CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", render_backend="none", robot_uids=uids)
+    with pytest.raises(ValueError, match=r"^robot_poses: expected 3 \[x, y, yaw\] poses"):
+        gym.make(
+            "CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", render_backend="none", robot_uids=uids, robot_poses=THREE[:2]
+        )
+    with pytest.raises(ValueError, match=r"^robot_uids"):
+        gym.make("CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", render_backend="none", robot_uids=("dingo_gen3lite",))
+    with make(robot_uids=uids, robot_poses=THREE, obs_mode="state_dict", render_mode="rgb_array", render_backend="cpu") as env:
+        flat = FlattenActionSpaceWrapper(env)
+        assert flat.action_space.shape == (3 * 10,)
+        recorder = RecordEpisode(flat, str(tmp_path), save_trajectory=False, save_video=True)
+        obs, info = recorder.reset(seed=0)
+        assert set(obs["agent"]) == {f"dingo_gen3lite-{k}" for k in range(3)} and "tcp_pose_2" in obs["extra"]
+        assert {"grasped_by_2", "grasped_by_all"} <= set(info) and "grasped_by_both" not in info
+        action = torch.zeros(1, 30)
+        action[0, 20] = 0.2  # robot 2's base, forward (x) velocity
+        for _ in range(10):
+            obs, _, _, _, info = recorder.step(action)
+        recorder.flush_video()
+        bases = [agent.base_pose_2d[0].numpy() for agent in env.unwrapped.agent.agents]
+    np.testing.assert_allclose(bases[0], THREE[0], atol=0.01)
+    np.testing.assert_allclose(bases[1], THREE[1], atol=0.01)
+    assert bases[2][0] > THREE[2][0] + 0.02 and abs(bases[2][1] - THREE[2][1]) < 0.01
+    assert not info["grasped_by_all"].item()
+    videos = list(tmp_path.glob("*.mp4"))
+    assert len(videos) == 1 and videos[0].stat().st_size > 1000
+
+
 def test_partial_scenario_reset_keeps_the_other_fields():
     with make() as env:
         env.reset(seed=0, options=dict(scenario=dict(scene="train_a", object="long_bar", table=2, yaw=5)))
