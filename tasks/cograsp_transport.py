@@ -81,7 +81,7 @@ class CoGraspTransportEnv(BaseEnv):
         self.robot_poses = None if robot_poses is None else checked_robot_poses(self.scenario, robot_poses, self.robot_count)
         if self.robot_poses is None:
             self._parking()  # refused here, before a scene is built
-        super().__init__(*args, robot_uids=robot_uids, **kwargs)
+        super().__init__(*args, robot_uids=tuple(robot_uids), **kwargs)
 
     # ------------------------------------------------------------------ configuration
     @property
