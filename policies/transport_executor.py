@@ -156,7 +156,7 @@ class ExecutionResult:
 
 
 class TransportExecutor:
-    """Drives the two agents of an env reset at the pair's base poses."""
+    """Drives the two agents of a two-robot env reset at the pair's base poses."""
 
     pregrasp_offset = 0.10
     reach_s, approach_s, close_s, lift_s, lower_s, release_s = 2.0, 1.5, 1.0, 2.0, 2.0, 1.0
@@ -164,6 +164,8 @@ class TransportExecutor:
     def __init__(self, env, trajectory: TimedTrajectory, handles: tuple[int, int], object_feedback: bool = True):
         self.env, self.task = env, env.unwrapped
         self.agents = self.task.agent.agents
+        if len(self.agents) != 2:
+            raise ValueError(f"TransportExecutor: a grasp pair needs a two-robot env, this one has {len(self.agents)} robots")
         self.trajectory, self.handles = trajectory, handles
         self.dt = 1.0 / self.task.control_freq
         self.arm_q = [np.asarray(a.keyframes["rest"].qpos[3:9], dtype=float) for a in self.agents]

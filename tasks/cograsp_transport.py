@@ -1,4 +1,4 @@
-"""Two Dingo-O + Gen3-lite robots carry a panel from a table to a room across the corridor."""
+"""Two (or three) Dingo-O + Gen3-lite robots carry a panel from a table to a room across the corridor."""
 
 from __future__ import annotations
 
@@ -75,13 +75,14 @@ class CoGraspTransportEnv(BaseEnv):
         self.map_size = int(map_size)
         """Side of the top-down map image in pixels (the CE model's input)."""
         self.scenario = changed_scenario(None, dict(scene=scene, object=object, table=table, yaw=yaw, yaw_rad=yaw_rad))
-        if isinstance(robot_uids, str) or tuple(robot_uids) not in [tuple(r) for r in self.SUPPORTED_ROBOTS]:
+        uids = tuple(robot_uids) if isinstance(robot_uids, (tuple, list)) else None
+        if uids not in [tuple(r) for r in self.SUPPORTED_ROBOTS]:
             raise ValueError(f"robot_uids: expected two or three 'dingo_gen3lite', got {robot_uids!r}")
         self.robot_count = len(robot_uids)
         self.robot_poses = None if robot_poses is None else checked_robot_poses(self.scenario, robot_poses, self.robot_count)
         if self.robot_poses is None:
             self._parking()  # refused here, before a scene is built
-        super().__init__(*args, robot_uids=tuple(robot_uids), **kwargs)
+        super().__init__(*args, robot_uids=uids, **kwargs)
 
     # ------------------------------------------------------------------ configuration
     @property
@@ -155,6 +156,8 @@ class CoGraspTransportEnv(BaseEnv):
             raise ValueError(f"reset options: unknown option {unknown[0]!r}{hint}")
         if options and "scenario" in options and not options.get("reconfigure", False):
             options = {**options, "reconfigure": True}
+        if options and "scenario" in options and options.get("robot_poses") is None and self.robot_poses is None:
+            self._parking(changed_scenario(self.scenario, options["scenario"]))  # refused before the scene is rebuilt
         return super().reset(seed=seed, options=options)
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
@@ -174,13 +177,14 @@ class CoGraspTransportEnv(BaseEnv):
             self.object.set_linear_velocity(torch.zeros(b, 3))
             self.object.set_angular_velocity(torch.zeros(b, 3))
 
-    def _parking(self) -> tuple:
-        """The scene's first parking poses, one a robot; a scene listing fewer than there
-        are robots needs `robot_poses`."""
-        parking = self.scenario.scene.parking
+    def _parking(self, scenario: Scenario | None = None) -> tuple:
+        """The first parking poses of the scenario's scene (this env's by default), one a
+        robot; a scene listing fewer than there are robots needs `robot_poses`."""
+        scene = (scenario or self.scenario).scene
+        parking = scene.parking
         if len(parking) < self.robot_count:
             raise ValueError(
-                f"robot_poses: {self.scenario.scene.source} lists {len(parking)} parking poses for {self.robot_count} robots; "
+                f"robot_poses: {scene.source} lists {len(parking)} parking poses for {self.robot_count} robots; "
                 "give robot_poses (kwarg or reset option) or list more under the scene's parking"
             )
         return parking[: self.robot_count]
@@ -286,7 +290,8 @@ def checked_robot_poses(scenario: Scenario, poses, count: int = 2) -> np.ndarray
     except (TypeError, ValueError):
         array = None
     if array is None or array.shape != (count, 3):
-        raise ValueError(f"robot_poses: expected {count} [x, y, yaw] poses (shape ({count}, 3)), got {poses!r}")
+        got = f"shape {array.shape}" if array is not None else repr(poses)
+        raise ValueError(f"robot_poses: expected {count} [x, y, yaw] poses (shape ({count}, 3)), got {got}")
     if not np.all(np.isfinite(array)):
         raise ValueError(f"robot_poses: poses must be finite, got {array.tolist()}")
     for i, pose in enumerate(array):

@@ -275,6 +275,7 @@ def test_console_script_reports_bad_pair_in_one_line():
         (lambda d: d["tables"][0].update(hieght=0.3), ("tables[0].hieght", "did you mean 'height'")),
         (lambda d: d.update(parking=[[-0.2, 0.7, 0.0], [2.6, 0.7, 0.0]]), ("parking[0]", "outside the bounds")),
         (lambda d: d.update(parking=[[0.7, 0.7, 0.0]]), ("parking", "at least two robot poses")),
+        (lambda d: d.update(parking=[[0.7, 0.7, 0.0], [2.6, 0.7, 0.0], [0.9, 0.8, 0.0]]), ("parking[2]", "overlaps parking[0]")),
         (lambda d: d["tables"][0].update(height=0.35), ("tables[0].height", "too tall", "lab_bar")),
     ],
 )

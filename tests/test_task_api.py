@@ -1,5 +1,6 @@
 """The task's Python API checks what it is given, and the simulated robot is the planner's."""
 
+import json
 import re
 
 import gymnasium as gym
@@ -9,6 +10,7 @@ import torch
 from conftest import closing
 
 from cograsp_ms import robot_model
+from cograsp_ms.paths import ASSET_DIR
 from cograsp_ms.specs import SpecError
 
 
@@ -64,9 +66,16 @@ def test_three_robots_take_their_poses_actions_and_flags_and_are_filmed(tmp_path
         gym.make(
             "CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", render_backend="none", robot_uids=uids, robot_poses=THREE[:2]
         )
-    with pytest.raises(ValueError, match=r"^robot_uids"):
-        gym.make("CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", render_backend="none", robot_uids=("dingo_gen3lite",))
-    with make(robot_uids=uids, robot_poses=THREE, obs_mode="state_dict", render_mode="rgb_array", render_backend="cpu") as env:
+    for bad in (("dingo_gen3lite",), None, 3):
+        with pytest.raises(ValueError, match=r"^robot_uids"):
+            gym.make("CoGraspTransport-v1", scene="lab", object="lab_bar", sim_backend="cpu", render_backend="none", robot_uids=bad)
+    spec = json.loads((ASSET_DIR / "scenes" / "lab.json").read_text())
+    scene = tmp_path / "lab_for_three.json"
+    scene.write_text(json.dumps({**spec, "name": "lab_for_three", "parking": THREE}))
+    three = gym.make(
+        "CoGraspTransport-v1", scene=str(scene), object="lab_bar", robot_uids=uids, obs_mode="state_dict", render_mode="rgb_array", sim_backend="cpu"
+    )
+    with closing(three) as env:
         flat = FlattenActionSpaceWrapper(env)
         assert flat.action_space.shape == (3 * 10,)
         recorder = RecordEpisode(flat, str(tmp_path), save_trajectory=False, save_video=True)
@@ -79,6 +88,9 @@ def test_three_robots_take_their_poses_actions_and_flags_and_are_filmed(tmp_path
             obs, _, _, _, info = recorder.step(action)
         recorder.flush_video()
         bases = [agent.base_pose_2d[0].numpy() for agent in env.unwrapped.agent.agents]
+        with pytest.raises(ValueError, match=r"^robot_poses: .*lab.json lists 2 parking poses for 3 robots"):
+            env.reset(options=dict(scenario=dict(scene="lab")))
+        assert env.unwrapped.scenario.scene.source == str(scene)  # refused before the scene was rebuilt
     np.testing.assert_allclose(bases[0], THREE[0], atol=0.01)
     np.testing.assert_allclose(bases[1], THREE[1], atol=0.01)
     assert bases[2][0] > THREE[2][0] + 0.02 and abs(bases[2][1] - THREE[2][1]) < 0.01
