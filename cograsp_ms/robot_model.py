@@ -181,6 +181,16 @@ def footprint_polygon(base_xy_yaw):
     return Polygon(FOOTPRINT_CORNERS @ np.array([[c, s], [-s, c]]) + [x, y])
 
 
+def overlapping_bases(poses) -> tuple[int, int] | None:
+    """The first pair (i, j), i < j, of base configurations whose footprints intersect, or None."""
+    feet = [footprint_polygon(pose) for pose in poses]
+    for j in range(len(feet)):
+        for i in range(j):
+            if feet[i].intersects(feet[j]):
+                return i, j
+    return None
+
+
 def arm_clear_of_chassis(arm_q, clearance: float = 0.01) -> bool:
     """ROBOT_FACTS' IK acceptance: every joint past the shoulder, and the TCP, stays
     `clearance` above the chassis wherever it is over the footprint."""

@@ -384,12 +384,11 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
     if len(raw_parking) < 2:
         f.fail("parking", "expected at least two robot poses [x, y, yaw]")
     parking = tuple(f.vector(f"parking[{i}]", p, 3) for i, p in enumerate(raw_parking))
-    feet = [robot_model.footprint_polygon(pose) for pose in parking]
-    for i, foot in enumerate(feet):
-        f.inside(f"parking[{i}]", foot, area, "robot footprint")
-        for j in range(i):
-            if foot.intersects(feet[j]):
-                f.fail(f"parking[{i}]", f"robot footprint overlaps parking[{j}]'s")
+    for i, pose in enumerate(parking):
+        f.inside(f"parking[{i}]", robot_model.footprint_polygon(pose), area, "robot footprint")
+    overlap = robot_model.overlapping_bases(parking)
+    if overlap is not None:
+        f.fail(f"parking[{overlap[1]}]", f"robot footprint overlaps parking[{overlap[0]}]'s")
     scene = SceneSpec(
         f.string("name", path.stem),
         (lo, hi),

@@ -78,7 +78,7 @@ class CoGraspTransportEnv(BaseEnv):
         uids = tuple(robot_uids) if isinstance(robot_uids, (tuple, list)) else None
         if uids not in [tuple(r) for r in self.SUPPORTED_ROBOTS]:
             raise ValueError(f"robot_uids: expected two or three 'dingo_gen3lite', got {robot_uids!r}")
-        self.robot_count = len(robot_uids)
+        self.robot_count = len(uids)
         self.robot_poses = None if robot_poses is None else checked_robot_poses(self.scenario, robot_poses, self.robot_count)
         if self.robot_poses is None:
             self._parking()  # refused here, before a scene is built
@@ -107,7 +107,7 @@ class CoGraspTransportEnv(BaseEnv):
 
     def _load_scene(self, options: dict):
         if "scenario" in options:
-            self.scenario = changed_scenario(self.scenario, options["scenario"])
+            self.scenario = options["scenario"]  # resolved by reset
         self.scene_builder = ScenarioSceneBuilder(self, self.scenario)
         self.scene_builder.build()
         self.object = self.scene_builder.object
@@ -154,10 +154,11 @@ class CoGraspTransportEnv(BaseEnv):
             close = difflib.get_close_matches(unknown[0], RESET_OPTIONS, n=1)
             hint = f" (did you mean {close[0]!r}?)" if close else f" (expected {', '.join(RESET_OPTIONS)})"
             raise ValueError(f"reset options: unknown option {unknown[0]!r}{hint}")
-        if options and "scenario" in options and not options.get("reconfigure", False):
-            options = {**options, "reconfigure": True}
-        if options and "scenario" in options and options.get("robot_poses") is None and self.robot_poses is None:
-            self._parking(changed_scenario(self.scenario, options["scenario"]))  # refused before the scene is rebuilt
+        if options and "scenario" in options:
+            scenario = changed_scenario(self.scenario, options["scenario"])
+            if options.get("robot_poses") is None and self.robot_poses is None:
+                self._parking(scenario)  # refused before the scene is rebuilt
+            options = {**options, "scenario": scenario, "reconfigure": True}
         return super().reset(seed=seed, options=options)
 
     def _initialize_episode(self, env_idx: torch.Tensor, options: dict):
@@ -297,9 +298,7 @@ def checked_robot_poses(scenario: Scenario, poses, count: int = 2) -> np.ndarray
     for i, pose in enumerate(array):
         if not scenario.base_is_free(pose):
             raise ValueError(f"robot_poses[{i}]: the base at {np.round(pose, 3).tolist()} leaves the map or overlaps a wall, a table or the object")
-    feet = [robot_model.footprint_polygon(pose) for pose in array]
-    for i in range(count):
-        for j in range(i + 1, count):
-            if feet[i].intersects(feet[j]):
-                raise ValueError(f"robot_poses: bases {i} and {j} overlap ({np.round(array, 3).tolist()})")
+    overlap = robot_model.overlapping_bases(array)
+    if overlap is not None:
+        raise ValueError(f"robot_poses: bases {overlap[0]} and {overlap[1]} overlap ({np.round(array, 3).tolist()})")
     return array
