@@ -62,8 +62,11 @@ class FeasibilityOracle:
         """The planner's screens of the pair (TransportPlanner.screen; symmetric)."""
         return self.planner.screen(min(i, j), max(i, j))
 
-    def plan(self, i: int, j: int) -> tuple[Plan | None, Reason]:
-        """The plan of the ordered pair: robot 0 takes candidate i, robot 1 candidate j."""
+    def plan(self, i: int, j: int, *more: int) -> tuple[Plan | None, Reason]:
+        """The plan of the ordered pair: robot 0 takes candidate i, robot 1 candidate j; or
+        of a team of three (robot k takes the k-th), planned in the order given."""
+        if more:
+            return self.planner.plan(i, j, *more)
         if i > j:
             plan, reason = self.planner.plan(j, i)
             return (None if plan is None else plan.swapped()), reason

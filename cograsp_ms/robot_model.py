@@ -25,6 +25,10 @@ REACH_MIN, REACH_MAX = 0.35, 0.70
 """Reach annulus: horizontal distance from base centre to grasp point (paper constraints)."""
 GRASP_RADIUS = 0.55
 """Distance from base centre to the grasped handle at every grasp candidate (paper, Appendix A)."""
+ARM_PAYLOAD = 0.5
+"""What one Gen3-lite lifts (kg, CPK): two carry 1 kg, three 1.5 kg."""
+TEAM_SIZES = (2, 3)
+"""How many robots may carry one object together (the task, the planner, the executor)."""
 GRIPPER_OPEN_TRAVEL = 0.0525
 """Pad travel per side when the gripper is open: a 105 mm opening."""
 

@@ -37,8 +37,8 @@ TABLE_CLEARANCE = 0.05
 MAX_HANDLE_CENTRE_Z = round(robot_model.CARRY_HEIGHT - TABLE_CLEARANCE, 6)
 """Highest a handle's centre may sit above the object's underside: held there at the carry
 height, the underside is TABLE_CLEARANCE above the floor."""
-MAX_PAYLOAD = 1.0
-"""Two Gen3-lites carry 0.5 kg each (CPK)."""
+MAX_PAYLOAD = robot_model.ARM_PAYLOAD * max(robot_model.TEAM_SIZES)
+"""Three Gen3-lites carry 0.5 kg each (CPK); an object over 1 kg needs three."""
 MAX_ORIENTATIONS = 3600
 """Largest yaw grid a scene may ask for (a tenth of a degree)."""
 MAX_MAGNITUDE = 1e6
@@ -77,6 +77,10 @@ class ObjectSpec:
     @property
     def shape(self) -> Polygon:
         return Polygon(self.polygon)
+
+    @property
+    def robots_needed(self) -> int:
+        return robots_needed(self.mass)
 
     def handle_centre_z(self, k: int) -> float:
         """Height of handle k's centre above the object's underside (handles stand on the panel)."""
@@ -282,6 +286,11 @@ def resolve(kind: str, name_or_path: str | Path) -> Path:
     return shipped
 
 
+def robots_needed(mass: float) -> int:
+    """Fewest robots whose arms lift `mass` kg together (two at least)."""
+    return max(min(robot_model.TEAM_SIZES), math.ceil(round(mass / robot_model.ARM_PAYLOAD, 9)))
+
+
 def load_object(name_or_path: str | Path) -> ObjectSpec:
     path = resolve("objects", name_or_path)
     f = _Fields(str(path), _read_json(path), OBJECT_FIELDS)
@@ -295,10 +304,10 @@ def load_object(name_or_path: str | Path) -> ObjectSpec:
         )
     mass = f.number("mass", positive=True)
     if mass > MAX_PAYLOAD:
-        f.fail("mass", f"{mass} kg exceeds the two arms' payload of {MAX_PAYLOAD} kg")
+        f.fail("mass", f"{mass} kg exceeds the payload of {max(robot_model.TEAM_SIZES)} arms ({MAX_PAYLOAD} kg)")
     raw = f.array("handles")
-    if len(raw) < 2:
-        f.fail("handles", f"two robots need at least 2 handles, got {len(raw)}")
+    if len(raw) < (team := robots_needed(mass)):
+        f.fail("handles", f"a {mass} kg object needs {team} robots, so at least {team} handles, got {len(raw)}")
     handles = tuple(_handle(f.sub("handles", item, HANDLE_FIELDS, i)) for i, item in enumerate(raw))
     spec = ObjectSpec(f.string("name", path.stem), polygon, thickness, mass, handles, str(path))
     _check_handles(f, spec)

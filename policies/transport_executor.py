@@ -1,14 +1,14 @@
-"""Full-physics execution of a planned grasp pair in CoGraspTransport-v1.
+"""Full-physics execution of a planned grasp pair (or team of three) in CoGraspTransport-v1.
 
-Both robots: arm to pre-grasp with open grippers, straight approach, close the
-force-limited pads, coordinated lift to the 0.45 m carry height, carry with both bases
+Every robot: arm to pre-grasp with open grippers, straight approach, close the
+force-limited pads, coordinated lift to the 0.45 m carry height, carry with the bases
 tracking the TOPP-RA-timed trajectory (absolute base-pose PD targets, i.e. feed-forward
 of the timed path plus the drives' feedback, corrected from the measured object pose by
 `ObjectFeedback` unless switched off) while the arms hold their posture — or,
 where the plan swings a base about its handle, follow IK that keeps the gripper where it
 is on the object — coordinated lowering at the goal, release, retreat. Nothing but
 friction holds the object. Every carry step is checked: slip of each handle in its
-gripper frame, both pads in contact, reach annulus, arm joint limits, wall/table contact.
+gripper frame, both pads of every gripper in contact, reach annulus, arm joint limits, wall/table contact.
 Success is the task's own `evaluate()` verdict at the end with no per-step check failed.
 The object's and the bases' errors against the plan are recorded at every step of the
 lift, carry and lowering.
@@ -52,14 +52,14 @@ class Tracking:
     phase: np.ndarray  # (N,) names from PHASES
     object_pos: np.ndarray  # (N,)
     object_yaw: np.ndarray  # (N,)
-    base_pos: np.ndarray  # (N, 2)
-    base_yaw: np.ndarray  # (N, 2)
+    base_pos: np.ndarray  # (N, R)
+    base_yaw: np.ndarray  # (N, R)
 
     @classmethod
-    def from_rows(cls, phases: list[str], errors: list) -> Tracking:
-        """Per step: a phase and (object pos, object yaw, base pos x2, base yaw x2)."""
-        e = np.asarray(errors, dtype=float).reshape(len(phases), 6)
-        return cls(np.asarray(phases, dtype=str), e[:, 0], e[:, 1], e[:, 2:4], e[:, 4:6])
+    def from_rows(cls, phases: list[str], errors: list, robots: int = 2) -> Tracking:
+        """Per step: a phase and (object pos, object yaw, each base's pos, each base's yaw)."""
+        e = np.asarray(errors, dtype=float).reshape(len(phases), 2 + 2 * robots)
+        return cls(np.asarray(phases, dtype=str), e[:, 0], e[:, 1], e[:, 2 : 2 + robots], e[:, 2 + robots :])
 
     @classmethod
     def concatenate(cls, parts: list[Tracking]) -> Tracking:
@@ -70,7 +70,7 @@ class Tracking:
 
     def distribution(self, stats=("max", "p99")) -> dict[str, float]:
         """{"object_pos_err_max_m": ..., "object_pos_err_p99_m": ..., ...} over all steps and
-        both bases; a stat is "max" or "p<percentile>"; NaN where no step was tracked."""
+        all bases; a stat is "max" or "p<percentile>"; NaN where no step was tracked."""
         out = {}
         for name, unit in QUANTITIES:
             values = getattr(self, name).ravel()
@@ -89,7 +89,7 @@ class ObjectFeedback:
     """Closes the loop on the object while carrying (it is what must clear the walls): the
     formation's targets are moved by one rigid correction, a turn about the planned object
     centre and a shift, that accumulates `gain` times the object's measured pose error each
-    step and is clipped to `limit`. Both bases move together, so the closed chain through
+    step and is clipped to `limit`. The bases move together, so the closed chain through
     the friction grasps is neither stretched nor twisted and the reach is the planned one."""
 
     gain: float = FEEDBACK_GAIN
@@ -156,22 +156,26 @@ class ExecutionResult:
 
 
 class TransportExecutor:
-    """Drives the two agents of a two-robot env reset at the pair's base poses."""
+    """Drives the agents of an env with two or three robots reset at the candidates' base
+    poses; `handles[k]` is robot k's handle."""
 
     pregrasp_offset = 0.10
     reach_s, approach_s, close_s, lift_s, lower_s, release_s = 2.0, 1.5, 1.0, 2.0, 2.0, 1.0
 
-    def __init__(self, env, trajectory: TimedTrajectory, handles: tuple[int, int], object_feedback: bool = True):
+    def __init__(self, env, trajectory: TimedTrajectory, handles: tuple[int, ...], object_feedback: bool = True):
         self.env, self.task = env, env.unwrapped
         self.agents = self.task.agent.agents
-        if len(self.agents) != 2:
-            raise ValueError(f"TransportExecutor: a grasp pair needs a two-robot env, this one has {len(self.agents)} robots")
+        self.robots = range(len(self.agents))
+        if not len(handles) == trajectory.robots.shape[1] == len(self.agents):
+            raise ValueError(
+                f"TransportExecutor: {len(handles)} handles and a trajectory of {trajectory.robots.shape[1]} robots for an env of {len(self.agents)}"
+            )
         self.trajectory, self.handles = trajectory, handles
         self.dt = 1.0 / self.task.control_freq
         self.arm_q = [np.asarray(a.keyframes["rest"].qpos[3:9], dtype=float) for a in self.agents]
-        self.gripper = [1.0, 1.0]
-        self.base_target = [self._base_pose(k) for k in range(2)]
-        self.base_velocity = [np.zeros(3), np.zeros(3)]
+        self.gripper = [1.0 for _ in self.robots]
+        self.base_target = [self._base_pose(k) for k in self.robots]
+        self.base_velocity = [np.zeros(3) for _ in self.robots]
         self.steps = 0
         self.phase = "approach"
         """What the robots are doing now (a video's caption): approach, grasp, then PHASES
@@ -186,7 +190,7 @@ class TransportExecutor:
         """Measured minus planned object pose after the last tracked step (dx, dy, dyaw)."""
         self._phases: list[str] = []
         self._errors: list[list[float]] = []
-        self.tracking = Tracking.from_rows([], [])
+        self.tracking = Tracking.from_rows([], [], len(self.agents))
 
     # ------------------------------------------------------------------ helpers
     def _handle(self, k: int) -> np.ndarray:
@@ -219,14 +223,14 @@ class TransportExecutor:
 
     def _track(self, phase: str, planned_object, planned_bases):
         self.object_error = pose_delta(self._object_pose(), planned_object)
-        (pos_0, yaw_0), (pos_1, yaw_1) = (planar_error(pose_delta(self._base_pose(k), planned_bases[k])) for k in range(2))
+        pos, yaw = zip(*(planar_error(pose_delta(self._base_pose(k), planned_bases[k])) for k in self.robots))
         self._phases.append(phase)
-        self._errors.append([*planar_error(self.object_error), pos_0, pos_1, yaw_0, yaw_1])
+        self._errors.append([*planar_error(self.object_error), *pos, *yaw])
 
     def _check(self, info):
         """Record the step's first failed check (robot 0's before robot 1's, then contact)."""
-        handles = self.task.handle_positions[:, list(self.handles)]  # (1, 2, 3), once per step
-        failures = [self._check_robot(k, handles[:, k], info) for k in range(2)]
+        handles = self.task.handle_positions[:, list(self.handles)]  # (1, R, 3), once per step
+        failures = [self._check_robot(k, handles[:, k], info) for k in self.robots]
         failures.append(Reason.COLLISION if bool(info["collision"][0]) else None)
         self.failure = next((f for f in failures if f is not None), None)
 
@@ -266,10 +270,10 @@ class TransportExecutor:
             self._step()
 
     def _lower(self, seconds) -> list[np.ndarray]:
-        """Both TCPs straight down to LOWER_TCP_HEIGHT keeping their orientation (after a
+        """Every TCP straight down to LOWER_TCP_HEIGHT keeping their orientation (after a
         swing a gripper is not square to its base: squaring it would twist the grasp on
         the handle); returns where the TCPs end."""
-        starts = [robot_model.tcp_world_pose(self.base_target[k], self.arm_q[k]) for k in range(2)]
+        starts = [robot_model.tcp_world_pose(self.base_target[k], self.arm_q[k]) for k in self.robots]
         for a in self._ramp(seconds):
             for k, start in enumerate(starts):
                 target = start.copy()
@@ -285,7 +289,7 @@ class TransportExecutor:
 
     def _planned(self, t) -> tuple[np.ndarray, list[np.ndarray]]:
         """Object poses and each base's poses of the plan at times t."""
-        tracks = [self._resampled(t, self.trajectory.robots[:, k]) for k in range(2)]
+        tracks = [self._resampled(t, self.trajectory.robots[:, k]) for k in self.robots]
         for k, track in enumerate(tracks):
             # the base's yaw joint is continuous: follow the plan on the branch the base is on
             track[:, 2] += 2 * np.pi * np.round((self.base_target[k][2] - track[0, 2]) / (2 * np.pi))
@@ -320,7 +324,7 @@ class TransportExecutor:
         start_wall = time.perf_counter()
         self._grasp_and_lift()
         self._carry()
-        self.base_velocity = [np.zeros(3), np.zeros(3)]
+        self.base_velocity = [np.zeros(3) for _ in self.robots]
         self.phase = "settle"
         for _ in range(int(1.0 / self.dt)):
             self._step(check_carry=self.failure is None)
@@ -329,12 +333,12 @@ class TransportExecutor:
         return self._result(time.perf_counter() - start_wall)
 
     def _grasp_and_lift(self):
-        handles = [self._handle(k) for k in range(2)]
+        handles = [self._handle(k) for k in self.robots]
         approach = [(h[:2] - b[:2]) / np.linalg.norm(h[:2] - b[:2]) for h, b in zip(handles, self.base_target)]
         pre = [h - self.pregrasp_offset * np.array([d[0], d[1], 0.0]) for h, d in zip(handles, approach)]
-        self._interpolate_arms([self._ik(k, pre[k]) for k in range(2)], self.reach_s)
+        self._interpolate_arms([self._ik(k, pre[k]) for k in self.robots], self.reach_s)
         self._cartesian(pre, handles, self.approach_s)
-        self.gripper = [-1.0, -1.0]
+        self.gripper = [-1.0 for _ in self.robots]
         self.phase = "grasp"
         self._interpolate_arms(self.arm_q, self.close_s)
         lifted = [h.copy() for h in handles]
@@ -358,10 +362,10 @@ class TransportExecutor:
         phases = self._phase_labels(obj, tracks)
         for n in range(len(t)):
             self.feedback.update(self.object_error)
-            self.base_target = [self.feedback.apply(command_obj[n], commands[k][n]) for k in range(2)]
-            self.base_velocity = [velocities[k][n] for k in range(2)]
-            self.arm_q = [self.arm_q[k] if arms[k] is None else arms[k][n] for k in range(2)]
-            self.reference = (str(phases[n]), obj[n], [tracks[k][n] for k in range(2)])
+            self.base_target = [self.feedback.apply(command_obj[n], commands[k][n]) for k in self.robots]
+            self.base_velocity = [velocities[k][n] for k in self.robots]
+            self.arm_q = [self.arm_q[k] if arms[k] is None else arms[k][n] for k in self.robots]
+            self.reference = (str(phases[n]), obj[n], [tracks[k][n] for k in self.robots])
             self.phase = self.reference[0]
             self._step(check_carry=True)
             if self.failure is not None:
@@ -374,16 +378,16 @@ class TransportExecutor:
         low = self._lower(self.lower_s)
         self.reference = None
         self.phase = "release"
-        self.gripper = [1.0, 1.0]
+        self.gripper = [1.0 for _ in self.robots]
         self._interpolate_arms(self.arm_q, self.release_s)
-        retreat = [self._ik(k, low[k] - self.pregrasp_offset * np.array([*approach_now(self.agents[k]), 0.0])) for k in range(2)]
+        retreat = [self._ik(k, low[k] - self.pregrasp_offset * np.array([*approach_now(self.agents[k]), 0.0])) for k in self.robots]
         self._interpolate_arms(retreat, self.approach_s)
         for _ in range(int(1.0 / self.dt)):
             self._step()
 
     def _result(self, wall_seconds: float) -> ExecutionResult:
         """The task's verdict at the end beside the executor's per-step checks."""
-        self.tracking = Tracking.from_rows(self._phases, self._errors)
+        self.tracking = Tracking.from_rows(self._phases, self._errors, len(self.agents))
         verdict = self.task.evaluate()
         task_success, task_fail = bool(verdict["success"][0]), bool(verdict["fail"][0])
         pos_err = float(np.linalg.norm(self._object_pose()[:2] - np.asarray(self.task.scenario.goal)))

@@ -98,7 +98,12 @@ def test_duplicate_handles(tmp_path):
 
 
 def test_too_heavy(tmp_path):
-    assert "payload" in object_error(tmp_path, lambda d: d.update(mass=1.5))
+    assert "mass: 1.6 kg exceeds the payload of 3 arms (1.5 kg)" in object_error(tmp_path, lambda d: d.update(mass=1.6))
+
+
+def test_an_object_for_three_robots_needs_three_handles(tmp_path):
+    message = object_error(tmp_path, lambda d: d.update(mass=1.2, handles=d["handles"][:2]))
+    assert "handles: a 1.2 kg object needs 3 robots, so at least 3 handles, got 2" in message
 
 
 def test_table_overlapping_wall(tmp_path):

@@ -1,5 +1,6 @@
 """A planned transport: the configuration path q(s) = (object x, y, yaw, swing of base 0,
-swing of base 1) as cubic Bezier segments, and where that puts both bases.
+swing of base 1, ...) as cubic Bezier segments, and where that puts the bases: two for a
+pair, three for a team of three.
 
 Each base sits at its grasp-time pose relative to the object, swung about its grasped
 handle by its swing angle (zero all along for a rigid formation).
@@ -21,7 +22,7 @@ from cograsp_ms.scenario import Scenario
 def _placed(q, offsets, anchors, out):
     for n in range(q.shape[0]):
         fc, fs = np.cos(q[n, 2]), np.sin(q[n, 2])
-        for k in range(2):
+        for k in range(offsets.shape[0]):
             beta = q[n, 3 + k]
             dx, dy = offsets[k, 0] - anchors[k, 0], offsets[k, 1] - anchors[k, 1]
             c, s = np.cos(beta), np.sin(beta)
@@ -36,9 +37,10 @@ def _samples(control, offsets, grasp_local, max_step, max_turn):
     """Plan.sample: each segment gets enough evenly spaced parameters that the bounds on its
     derivative (3 x its control-point differences) keep every centre within max_step and
     every yaw within max_turn between samples, 5 % to spare; the path's end last."""
-    arms = np.empty(2)
+    robots = offsets.shape[0]
+    arms = np.empty(robots)
     radius = -np.inf
-    for k in range(2):
+    for k in range(robots):
         dx, dy = offsets[k, 0] - grasp_local[k, 0], offsets[k, 1] - grasp_local[k, 1]
         arms[k] = np.sqrt(dx * dx + dy * dy)
         radius = max(radius, np.sqrt(grasp_local[k, 0] * grasp_local[k, 0] + grasp_local[k, 1] * grasp_local[k, 1]) + arms[k])
@@ -48,9 +50,13 @@ def _samples(control, offsets, grasp_local, max_step, max_turn):
         speed, turn = -np.inf, -np.inf
         for j in range(3):
             a, b = control[s, j], control[s, j + 1]
-            d0, d1, d2, d3, d4 = abs(b[0] - a[0]), abs(b[1] - a[1]), abs(b[2] - a[2]), abs(b[3] - a[3]), abs(b[4] - a[4])
-            speed = max(speed, np.sqrt(d0 * d0 + d1 * d1) + radius * d2 + max(d3 * arms[0], d4 * arms[1]))
-            turn = max(turn, d2 + max(d3, d4))
+            d0, d1, d2 = abs(b[0] - a[0]), abs(b[1] - a[1]), abs(b[2] - a[2])
+            sweep, swing = -np.inf, -np.inf  # the fastest base's swing: its arc, its angle
+            for k in range(robots):
+                d = abs(b[3 + k] - a[3 + k])
+                sweep, swing = max(sweep, d * arms[k]), max(swing, d)
+            speed = max(speed, np.sqrt(d0 * d0 + d1 * d1) + radius * d2 + sweep)
+            turn = max(turn, d2 + swing)
         n[s] = max(int(np.ceil(max(3.0 * speed / max_step, 3.0 * turn / max_turn) * 1.05)), 1)
     out = np.empty(n.sum() + 1)
     p = 0
@@ -63,12 +69,13 @@ def _samples(control, offsets, grasp_local, max_step, max_turn):
 
 
 def placed_bases(q: np.ndarray, offsets: np.ndarray, anchors: np.ndarray) -> np.ndarray:
-    """World poses (N, 2, 3) of both bases for configurations q (N, 5) (object x, y, yaw,
-    swing of each base): formation.py's `compose` of each object frame with the base's
+    """World poses (N, R, 3) of the R bases for configurations q (N, 3 + R) (object x, y,
+    yaw, swing of each base): formation.py's `compose` of each object frame with the base's
     offset `swung` about its handle, in one compiled pass (the dense check places thousands
     per plan; formation.py stays free of numba, the scenario imports it)."""
-    q = np.ascontiguousarray(q, dtype=float).reshape(-1, 5)
-    out = np.empty((len(q), 2, 3))
+    robots = len(offsets)
+    q = np.ascontiguousarray(q, dtype=float).reshape(-1, 3 + robots)
+    out = np.empty((len(q), robots, 3))
     _placed(q, np.ascontiguousarray(offsets, dtype=float), np.ascontiguousarray(anchors, dtype=float), out)
     return out
 
@@ -77,10 +84,11 @@ def placed_bases(q: np.ndarray, offsets: np.ndarray, anchors: np.ndarray) -> np.
 class Plan:
     """A verified transport of the object from its table to the goal."""
 
-    pair: tuple[int, int]
-    path: BezierPath  # dim 5: object (x, y, yaw), swing angle of each base
-    offsets: np.ndarray  # (2, 3) unswung bases in the object frame
-    grasp_local: np.ndarray  # (2, 2) grasped handles in the object frame
+    pair: tuple[int, ...]
+    """The candidates, robot 0's first: a pair, or a team of three."""
+    path: BezierPath  # dim 3 + R: object (x, y, yaw), swing angle of each base
+    offsets: np.ndarray  # (R, 3) unswung bases in the object frame
+    grasp_local: np.ndarray  # (R, 2) grasped handles in the object frame
     boxes: list = field(default_factory=list)  # convex regions (lo, hi) of the path's segments
     provenance: dict = field(default_factory=dict)  # scenario, planner configuration, code (provenance.py)
 
@@ -90,7 +98,7 @@ class Plan:
         return bool(np.any(np.abs(self.path.control[..., 3:]) > 1e-9))
 
     def swapped(self) -> Plan:
-        """The same motion with the robots' roles exchanged."""
+        """The same motion with the two robots' roles exchanged (a pair's)."""
         control = self.path.control[..., [0, 1, 2, 4, 3]]
         boxes = [(lo[[0, 1, 2, 4, 3]], hi[[0, 1, 2, 4, 3]]) for lo, hi in self.boxes]
         return replace(
@@ -114,11 +122,11 @@ class Plan:
         )
 
     def poses(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Object frames (N, 3) and base poses (N, 2, 3) at path parameters s."""
+        """Object frames (N, 3) and base poses (N, R, 3) at path parameters s."""
         return self.placed(self.path(s))
 
     def placed(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Object frames (N, 3) and base poses (N, 2, 3) of configurations q (N, 5)."""
+        """Object frames (N, 3) and base poses (N, R, 3) of configurations q (N, 3 + R)."""
         return q[:, :3], placed_bases(q, self.offsets, self.grasp_local)
 
     def verify(self, scenario: Scenario) -> Check:

@@ -61,6 +61,7 @@ lattice twice as fine everywhere (`fine`).
 
 from __future__ import annotations
 
+import itertools
 import math
 import weakref
 from dataclasses import dataclass, replace
@@ -81,7 +82,7 @@ from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.regions import grow_boxes
 from cograsp_ms.planning.search import Workspace, astar, cost_to_go, decode, reachable
-from cograsp_ms.planning.statics import can_hold
+from cograsp_ms.planning.statics import can_hold, can_hold_team
 from cograsp_ms.planning.swing import compatible_modes, usable_modes
 from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN
 from cograsp_ms.provenance import provenance
@@ -398,16 +399,16 @@ class TransportPlanner:
             *work,
         )
 
-    def _reaches(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False) -> bool:
+    def _reaches(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False, stacks=None) -> bool:
         """Is there a path at all (search.reachable: the answer `_search` would give, without
         ordering the states by cost)? On the 2x pooling, no path proves none on the lattice.
         A swinging search floods the union of each robot's modes first (a cell free in any
         mode, swings free and any pair of modes allowed): every swinging path is a path
         there, so no path there proves none, over a ninth of the states (in tight scenes
-        most swinging pairs end here)."""
+        most swinging pairs end here). `stacks` as for `_flood` (rigid searches only)."""
         if flexible and not self._flood(a, b, True, _RIGID, cell, coarse, (self._union(a, coarse), self._union(b, coarse))):
             return False
-        return self._flood(a, b, flexible, allowed, cell, coarse)
+        return self._flood(a, b, flexible, allowed, cell, coarse, stacks)
 
     def _flood(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks=None) -> bool:
         """search.reachable for candidates a and b (`stacks` replacing their masks), with the
@@ -516,62 +517,74 @@ class TransportPlanner:
         """Was candidate i (and so every pair with it) handed to a fallback lattice?"""
         return i in self._handed
 
-    def screen(self, i: int, j: int) -> Reason | None:
-        """Reason the pair is infeasible without a search, or None."""
-        ci, cj = self.candidates[i], self.candidates[j]
-        if i == j or ci.handle == cj.handle:
+    def screen(self, *ids: int) -> Reason | None:
+        """Reason the pair (or the team of three) is infeasible without a search, or None."""
+        handles = [self.candidates[k].handle for k in ids]
+        if len(set(handles)) < len(ids):
             return Reason.SAME_HANDLE
-        if self._footprints[i].intersects(self._footprints[j]):
+        if any(self._footprints[a].intersects(self._footprints[b]) for a, b in itertools.combinations(ids, 2)):
             return Reason.BASES_OVERLAP
-        if not self._holds[ci.handle, cj.handle]:
+        if not (self._holds[handles[0], handles[1]] if len(ids) == 2 else can_hold_team(self.scenario.obj, handles)):
             return Reason.GRASPS_CANNOT_HOLD
-        if self.config.prune_singles and not (self.single_feasible(i) and self.single_feasible(j)):
+        if self.config.prune_singles and not all(self.single_feasible(k) for k in ids):
             return Reason.SINGLE_ROBOT_BLOCKED
         return None
 
     # ------------------------------------------------------------------ plan
-    def plan(self, i: int, j: int) -> tuple[Plan | None, Reason]:
-        """A verified plan for the ordered pair (i, j), or None and the reason: OK for a
-        rigid formation, OK_SWING for one the refinement had to flex."""
-        reason = self.screen(i, j)
+    def plan(self, *ids: int) -> tuple[Plan | None, Reason]:
+        """A verified plan for the ordered pair (i, j) (robot k takes candidate ids[k]), or
+        for a team of three, or None and the reason: OK for a rigid formation, OK_SWING for
+        a pair's that the refinement had to flex (a team's formation stays rigid)."""
+        reason = self.screen(*ids)
         if reason is not None:
             return None, reason
-        handed = {self._handed[k] for k in (i, j) if k in self._handed}
+        handed = {self._handed[k] for k in ids if k in self._handed}
         if handed:
-            return getattr(self, "fine" if "fine" in handed else "fine_start").plan(i, j)
-        plan, reason = self._attempts(i, j)
+            return getattr(self, "fine" if "fine" in handed else "fine_start").plan(*ids)
+        plan, reason = self._attempts(ids)
         for fallback, needed in ((self.fine_start, self._wedged), (self.fine, self._fine_may_help)):
-            if plan is None and (needed(i) or needed(j)):
-                fine_plan, fine_reason = fallback._attempts(i, j)
+            if plan is None and any(needed(k) for k in ids):
+                fine_plan, fine_reason = fallback._attempts(ids)
                 if fine_plan is not None:
                     return fine_plan, fine_reason
         return plan, reason
 
-    def _attempts(self, i: int, j: int) -> tuple[Plan | None, Reason]:
-        """The rigid formation, then (if it cannot) the swinging one."""
-        plan, reason = self._attempt(i, j, flexible=False)
-        if plan is None and self.flexible:
-            plan, reason = self._attempt(i, j, flexible=True)
+    def _attempts(self, ids: tuple[int, ...]) -> tuple[Plan | None, Reason]:
+        """The rigid formation, then (if it cannot, for a pair) the swinging one."""
+        plan, reason = self._attempt(ids, flexible=False)
+        if plan is None and self.flexible and len(ids) == 2:
+            plan, reason = self._attempt(ids, flexible=True)
             if plan is not None:
                 reason = Reason.OK_SWING
         return plan, reason
 
-    def _attempt(self, i: int, j: int, flexible: bool) -> tuple[Plan | None, Reason]:
+    def _others(self, ids: tuple[int, ...], flexible: bool, coarse: bool = False) -> np.ndarray:
+        """The stack the search takes for the robots after the first: the second's, or for a
+        team of three the AND of the rigid masks of the second and the third (on the 2x
+        pooling, the AND of their poolings: optimistic still, so no path there proves none)."""
+        if len(ids) == 2:
+            return self._stack(ids[1], flexible, coarse)
+        return np.minimum.reduce([self._stack(k, False, coarse) for k in ids[1:]])
+
+    def _attempt(self, ids: tuple[int, ...], flexible: bool) -> tuple[Plan | None, Reason]:
+        i, j = ids[:2]
         allowed = _RIGID
         if flexible:
             allowed = compatible_modes([self.offsets[i], self.offsets[j]], [self.grasp_local[i], self.grasp_local[j]], self.betas)
-        cell = self._start_cell((i, j))
+        cell = self._start_cell(ids)
         if cell is None:
             return None, Reason.NO_PATH
-        if not (self._reaches(i, j, flexible, allowed, cell, coarse=True) and self._reaches(i, j, flexible, allowed, cell)):
-            return None, Reason.NO_PATH
-        free, stack_a, stack_b = self.space.object_free, self._stack(i, flexible), self._stack(j, flexible)
+        team = None if len(ids) == 2 else [(None, self._others(ids, False, coarse)) for coarse in (True, False)]
+        for coarse in (True, False):
+            if not self._reaches(i, j, flexible, allowed, cell, coarse, None if team is None else team[not coarse]):
+                return None, Reason.NO_PATH
+        free, stack_a, stack_b = self.space.object_free, self._stack(i, flexible), self._others(ids, flexible)
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):
             states = self._search(i, j, flexible, allowed, cell, stack_b=stack_b)
             if len(states) == 0:
                 return None, reason
-            plan, reason, where = self._trajectory((i, j), (free, stack_a, stack_b), states)
+            plan, reason, where = self._trajectory(ids, (free, stack_a, stack_b), states)
             if plan is not None:
                 return plan, reason
             # lazy collision checking: block the cells around the failing pose, search again
@@ -588,18 +601,20 @@ class TransportPlanner:
 
     def _trajectory(self, pair, masks, states) -> tuple[Plan | None, Reason, np.ndarray | None]:
         """Bezier synthesis of a lattice path: convex boxes grown along each run of constant
-        swing modes, a swing-in-place segment between runs, then the dense check."""
-        lat, (free, stack_a, stack_b) = self.lattice, masks
+        swing modes, a swing-in-place segment between runs, then the dense check. The path
+        has a swing coordinate per robot of `pair` (a team's third robot never swings)."""
+        lat, (free, stack_a, stack_b), robots = self.lattice, masks, len(pair)
         t_idx, y_idx, x_idx, mode_a, mode_b = decode(states, lat.shape, len(stack_b))
         betas_a = self.betas if len(stack_a) > 1 else np.zeros(1)
         betas_b = self.betas if len(stack_b) > 1 else np.zeros(1)
         # unwrap yaw indices so the path turns continuously
         steps = (np.diff(t_idx) + lat.n_yaw // 2) % lat.n_yaw - lat.n_yaw // 2
         t_unwrapped = t_idx[0] + np.concatenate([[0], np.cumsum(steps)])
-        origin = np.array([lat.x0, lat.y0, -math.pi, 0.0, 0.0])
-        scale = np.array([lat.step, lat.step, lat.yaw_step, 0.0, 0.0])
-        half = np.array([0.5, 0.5, 0.5, 0.0, 0.0]) * scale
-        configs = origin + np.stack([x_idx, y_idx, t_unwrapped, np.zeros_like(x_idx), np.zeros_like(x_idx)], axis=1) * scale
+        swings = [0.0] * robots
+        origin = np.array([lat.x0, lat.y0, -math.pi, *swings])
+        scale = np.array([lat.step, lat.step, lat.yaw_step, *swings])
+        half = np.array([0.5, 0.5, 0.5, *swings]) * scale
+        configs = origin + np.stack([x_idx, y_idx, t_unwrapped, *[np.zeros_like(x_idx)] * robots], axis=1) * scale
         configs[:, 3], configs[:, 4] = betas_a[mode_a], betas_b[mode_b]
         changes = np.flatnonzero((np.diff(mode_a) != 0) | (np.diff(mode_b) != 0)) + 1
         runs = zip(np.concatenate([[0], changes]), np.concatenate([changes, [len(states)]]))
@@ -619,15 +634,15 @@ class TransportPlanner:
                 self.config.max_box_cells,
             )
             points.extend(begin + junctions)
-            zeros = np.zeros(len(boxes))
-            corners_lo = origin + np.stack([boxes[:, 4], boxes[:, 2], boxes[:, 0], zeros, zeros], axis=1) * scale - half
-            corners_hi = origin + np.stack([boxes[:, 5], boxes[:, 3], boxes[:, 1], zeros, zeros], axis=1) * scale + half
+            zeros = [np.zeros(len(boxes))] * robots
+            corners_lo = origin + np.stack([boxes[:, 4], boxes[:, 2], boxes[:, 0], *zeros], axis=1) * scale - half
+            corners_hi = origin + np.stack([boxes[:, 5], boxes[:, 3], boxes[:, 1], *zeros], axis=1) * scale + half
             corners_lo[:, 3:] = corners_hi[:, 3:] = configs[begin, 3:]
             lo.extend(corners_lo)
             hi.extend(corners_hi)
         waypoints, lo, hi = configs[points], np.array(lo), np.array(hi)
         # start exactly at the object's pose on its table (yaw on the same branch)
-        start = np.concatenate([self.start, [0.0, 0.0]])
+        start = np.concatenate([self.start, swings])
         start[2] = waypoints[0, 2] + (start[2] - waypoints[0, 2] + math.pi) % (2 * math.pi) - math.pi
         waypoints[0] = start
         lo[0], hi[0] = np.minimum(lo[0], start), np.maximum(hi[0], start)
@@ -660,7 +675,7 @@ class TransportPlanner:
             bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
             if bad.any():
                 return Reason.REACH, configs[np.argmax(bad)]
-        reason, where = self._collision(obj, [bases[:, 0], bases[:, 1]])
+        reason, where = self._collision(obj, list(bases.transpose(1, 0, 2)))
         if reason is None and swings:
             space = self.space
             where = first_collision(space.base_body, relative_pose(bases[:, 0], bases[:, 1]), space.base_body, self.config.base_clearance)

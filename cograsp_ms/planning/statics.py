@@ -1,4 +1,4 @@
-"""Can two friction grasps on vertical handles hold the object at all?
+"""Can two (or more) friction grasps on vertical handles hold the object at all?
 
 Each gripper pinches a vertical cylinder between two pads. It can push the handle up or
 down by friction (at most 2 mu F) and resist only a small moment about horizontal axes
@@ -11,12 +11,20 @@ The limits are conservative calibrations of measured full-physics carries
 (benchmarks/execute_agreement.py, 30 runs): every run whose moment per gripper was at
 most 0.66 N m held, every run at 0.74 N m or more slipped (and so did vertical loads of
 28 N per gripper). Dynamic loads of the carry (<= 0.35 m/s^2) add a few percent.
+
+Three grasps or more whose handles are not in a line carry the weight by vertical forces
+alone (the paper's N-robot team): the forces that balance the weight and its moments,
+smallest first (least squares), each within the pad's limit; whatever moment vertical
+forces cannot take (handles in a line) is shared by the grippers as for a pair. And
+whatever friction allows, the arms together lift at most their payload (0.5 kg each):
+an object of 1.2 kg needs three robots.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from cograsp_ms import robot_model
 from cograsp_ms.specs import ObjectSpec
 
 GRAVITY = 9.81
@@ -48,6 +56,27 @@ def hold_loads(obj: ObjectSpec, a: int, b: int) -> tuple[float, float]:
     return weight * across / 2, weight * max(abs(1 - along), abs(along))
 
 
+def team_loads(obj: ObjectSpec, handles) -> tuple[float, float]:
+    """(moment per gripper N m, largest vertical force per gripper N) to hold the object
+    statically by three or more handles: the least-squares vertical forces balancing the
+    weight and its two horizontal moments; the moment they leave shared by the grippers."""
+    points = np.array([obj.handles[k].position for k in handles], dtype=float)
+    weight = obj.mass * GRAVITY
+    balance = np.vstack([np.ones(len(points)), points.T])  # rows: force, moment about y (x), about x (y)
+    wanted = weight * np.array([1.0, *centre_of_mass(obj)])
+    forces = np.linalg.lstsq(balance, wanted, rcond=None)[0]
+    left = balance @ forces - wanted
+    return float(np.hypot(left[1], left[2])) / len(points), float(np.abs(forces).max())
+
+
 def can_hold(obj: ObjectSpec, a: int, b: int) -> bool:
-    moment, force = hold_loads(obj, a, b)
+    return can_hold_team(obj, (a, b))
+
+
+def can_hold_team(obj: ObjectSpec, handles) -> bool:
+    """Do friction grasps on these distinct handles (two or more) hold the object, within
+    the arms' payload?"""
+    if obj.mass > robot_model.ARM_PAYLOAD * len(handles):
+        return False
+    moment, force = hold_loads(obj, *handles) if len(handles) == 2 else team_loads(obj, handles)
     return moment <= MOMENT_LIMIT and force <= FORCE_LIMIT

@@ -7,6 +7,7 @@ rotation apart. A trajectory is feasible only if every sample passes.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,23 +50,25 @@ def _clearance(obstacle, shapes, near: float = 0.25) -> float:
 
 
 def check_samples(scenario: Scenario, obj: np.ndarray, bases: np.ndarray, grasp_local: np.ndarray) -> Check:
-    """`obj` (N, 3) object frames, `bases` (N, 2, 3) base poses, `grasp_local` (2, 2) the
+    """`obj` (N, 3) object frames, `bases` (N, R, 3) base poses, `grasp_local` (R, 2) the
     grasped handles in the object frame. Samples must be dense enough."""
+    robots = bases.shape[1]
     steps = np.concatenate(
-        [np.linalg.norm(np.diff(obj[:, :2], axis=0), axis=1)] + [np.linalg.norm(np.diff(bases[:, i, :2], axis=0), axis=1) for i in range(2)]
+        [np.linalg.norm(np.diff(obj[:, :2], axis=0), axis=1)] + [np.linalg.norm(np.diff(bases[:, i, :2], axis=0), axis=1) for i in range(robots)]
     )
     turns = np.abs(np.diff(np.concatenate([obj[:, 2:], bases[:, :, 2]], axis=1), axis=0))
     if len(obj) > 1 and (steps.max() > MAX_STEP + 1e-9 or turns.max() > MAX_TURN + 1e-9):
         return Check(False, Reason.TOO_SPARSE, 0.0, 0.0, 0.0)
-    grasps = transform_points(obj, grasp_local)  # (N, 2, 2)
+    grasps = transform_points(obj, grasp_local)  # (N, R, 2)
     reach = np.linalg.norm(bases[:, :, :2] - grasps, axis=2)
     fail = dict(min_clearance_m=0.0, reach_min_m=float(reach.min()), reach_max_m=float(reach.max()))
     if reach.min() < robot_model.REACH_MIN or reach.max() > robot_model.REACH_MAX:
         return Check(False, Reason.REACH, **fail)
     walls, tables = _prepared(scenario.walls), _prepared(scenario.tables)
     bounds = _prepared(scenario.scene.bounds_shape)
-    feet = [_footprints(bases[:, i]) for i in range(2)]
-    if np.any(shapely.intersects(feet[0], feet[1])):
+    feet = [_footprints(bases[:, i]) for i in range(robots)]
+    couples = list(itertools.combinations(feet, 2))
+    if any(np.any(shapely.intersects(a, b)) for a, b in couples):
         return Check(False, Reason.BASE_BASE, **fail)
     ring = np.array(scenario.carried_outline.exterior.coords[:-1])
     objects = shapely.polygons(transform_points(obj, ring))
@@ -79,5 +82,5 @@ def check_samples(scenario: Scenario, obj: np.ndarray, bases: np.ndarray, grasp_
         if not np.all(shapely.contains(bounds, foot)):
             return Check(False, Reason.OUT_OF_BOUNDS, **fail)
     clearance = [_clearance(walls, objects)] + [_clearance(o, f) for f in feet for o in (walls, tables)]
-    clearance.append(float(shapely.distance(feet[0], feet[1]).min()))
+    clearance += [float(shapely.distance(a, b).min()) for a, b in couples]
     return Check(True, Reason.OK, min(clearance), fail["reach_min_m"], fail["reach_max_m"])
