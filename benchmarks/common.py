@@ -45,6 +45,11 @@ TIGHT = [
 `tight_corner`, a 0.73 m door through a 0.4 m wall next to a side wall, both 10 cm wider
 than rect_panel's 0.63 m across its handles and with tables close to the wall; and
 `l_corridor`, a 0.9 m L-shaped corridor ending in a 0.7 m door."""
+TEAMS = [("hall", "heavy_tray"), ("hall", "heavy_beam"), ("train_a", "heavy_beam"), ("train_b", "heavy_beam")]
+"""Objects only three robots carry (assets/objects: the 1.3 kg `heavy_tray`, whose handles no
+pair holds by friction, and the 1.4 kg `heavy_beam`, over two arms' payload), in the `hall`
+(a 2.4 m opening: the tray's formation of three spans about 2 m) and the training scenes
+(1.3 m doors, which the beam's formations pass)."""
 TIGHT_CLEARANCE = 0.02
 """A plan passing anything closer than this (m) counts as tight: the executions weigh such
 pairs up, with swinging pairs and fallback-lattice candidates, where physics and plan part."""
@@ -57,29 +62,35 @@ def random_scenario(entry: tuple[str, str], rng: np.random.Generator) -> Scenari
     return Scenario.load(scene, obj, int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations)))
 
 
-def needs_planning(planner: TransportPlanner) -> list[tuple[int, int]]:
-    """Unordered pairs (i < j) that no screen but the single-robot one rules out."""
+def needs_planning(planner: TransportPlanner, robots: int = 2, rng: np.random.Generator | None = None, limit: int = 4000) -> list[tuple[int, ...]]:
+    """Unordered pairs (i < j) that no screen but the single-robot one rules out; for
+    three robots, such triples (i < j < k) among `limit` drawn at random with `rng` (a
+    scenario has up to m^3 / 6 of them)."""
     m = len(planner.candidates)
-    return [(i, j) for i in range(m) for j in range(i + 1, m) if planner.screen(i, j) in (None, Reason.SINGLE_ROBOT_BLOCKED)]
+    if robots == 2:
+        teams = itertools.combinations(range(m), 2)
+    else:
+        teams = {tuple(sorted(rng.choice(m, size=robots, replace=False).tolist())) for _ in range(limit)} if m >= robots else set()
+        teams = sorted(teams)
+    return [ids for ids in teams if planner.screen(*ids) in (None, Reason.SINGLE_ROBOT_BLOCKED)]
 
 
 class Sample(NamedTuple):
-    """A planner-feasible pair and what its sampling weight was made of."""
+    """A planner-feasible pair (or triple) and what its sampling weight was made of."""
 
     scenario: Scenario
     oracle: FeasibilityOracle
-    i: int
-    j: int
+    ids: tuple[int, ...]
     plan: Plan
     clearance_m: float
     """The plan's smallest gap to anything (Plan.verify)."""
     fallback: bool
-    """Is either candidate planned on the fallback lattice?"""
+    """Is any candidate planned on the fallback lattice?"""
 
 
-def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tries: int = 40, per_scenario: int = 3):
-    """Endless Samples of planner-feasible pairs, the entries taken in
-    turn at a random table and yaw each: up to `tries` random pairs that need planning are
+def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tries: int = 40, per_scenario: int = 3, robots: int = 2):
+    """Endless Samples of planner-feasible pairs (or triples, `robots` = 3), the entries taken
+    in turn at a random table and yaw each: up to `tries` random pairs that need planning are
     planned, and up to `per_scenario` of the feasible ones (with `swinging`, only those the
     refinement plans with a swing) are drawn, weighted towards tight plans (clearance under
     TIGHT_CLEARANCE), swings and fallback-lattice candidates; a pair is yielded once."""
@@ -87,16 +98,16 @@ def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tr
     for draw in itertools.count():
         scenario = random_scenario(entries[draw % len(entries)], rng)
         oracle = FeasibilityOracle(scenario)
-        eligible = needs_planning(oracle.planner)
+        eligible = needs_planning(oracle.planner, robots, rng)
         found = []
         for k in rng.permutation(len(eligible))[:tries]:
-            i, j = eligible[k]
-            plan, reason = oracle.plan(i, j)
-            key = (scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), i, j)
+            ids = eligible[k]
+            plan, reason = oracle.plan(*ids)
+            key = (scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), *ids)
             if plan is not None and (reason == Reason.OK_SWING or not swinging) and key not in seen:
                 seen.add(key)
-                fallback = oracle.planner.on_fine_lattice(i) or oracle.planner.on_fine_lattice(j)
-                found.append(Sample(scenario, oracle, i, j, plan, plan.verify(scenario).min_clearance_m, fallback))
+                fallback = any(oracle.planner.on_fine_lattice(i) for i in ids)
+                found.append(Sample(scenario, oracle, ids, plan, plan.verify(scenario).min_clearance_m, fallback))
         if not found:
             continue
         weights = np.array([1.0 + 3 * (f.clearance_m < TIGHT_CLEARANCE) + 2 * f.plan.swings + 2 * f.fallback for f in found])
@@ -104,9 +115,9 @@ def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tr
             yield found[k]
 
 
-def pair_row(scenario: Scenario, i: int, j: int) -> dict:
-    """The fields every benchmark row starts with: which scenario and which pair."""
-    return dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4), pair=[i, j])
+def pair_row(scenario: Scenario, *ids: int) -> dict:
+    """The fields every benchmark row starts with: which scenario and which pair (or triple)."""
+    return dict(scene=scenario.scene.name, object=scenario.obj.name, table=scenario.table, yaw=round(scenario.yaw, 4), pair=list(ids))
 
 
 def provenance(config: PlannerConfig = FAST, **options) -> dict:

@@ -7,7 +7,10 @@ backend (no rendering), the executor's closed loop on the object on. Prints one 
 object with, per half and over both, the success rate, every failure with its reason and
 plan clearance, and the largest measured errors against the planner's clearances; each
 run goes to stderr as it ends. With --swinging only pairs planned with a swing are run.
+With --robots 3 it runs planner-feasible triples instead, of the objects only three robots
+carry (common.TEAMS), one half ("teams") of --teams runs.
 Run: .venv/bin/python benchmarks/execute_agreement.py [--tight 40] [--shipped 20] [--seed 0] [--swinging]
+     .venv/bin/python benchmarks/execute_agreement.py --robots 3 [--teams 30] [--seed 0]
 """
 
 import argparse
@@ -18,18 +21,18 @@ import time
 
 import numpy as np
 
-from cograsp_ms.execution import execute_pair
+from cograsp_ms.execution import execute_team
 from cograsp_ms.planning.planner import FAST
-from common import TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, pair_row, provenance
+from common import TEAMS, TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, pair_row, provenance
 
 
-def run_half(entries, n: int, rng: np.random.Generator, swinging: bool) -> list[dict]:
+def run_half(entries, n: int, rng: np.random.Generator, swinging: bool, robots: int = 2) -> list[dict]:
     runs = []
-    for s in itertools.islice(feasible_pairs(entries, rng, swinging), n):
-        result, _ = execute_pair(s.scenario, s.i, s.j, oracle=s.oracle)
+    for s in itertools.islice(feasible_pairs(entries, rng, swinging, robots=robots), n):
+        result, _ = execute_team(s.scenario, s.ids, oracle=s.oracle)
         runs.append(
             dict(
-                **pair_row(s.scenario, s.i, s.j),
+                **pair_row(s.scenario, *s.ids),
                 swings=s.plan.swings,
                 fallback=s.fallback,
                 plan_clearance_m=round(s.clearance_m, 4),
@@ -65,19 +68,24 @@ def main():
     parser.add_argument("--shipped", type=int, default=20, help="pairs from the shipped training scenes")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--swinging", action="store_true")
+    parser.add_argument("--robots", type=int, choices=(2, 3), default=2, help="3: triples of the objects only three robots carry")
+    parser.add_argument("--teams", type=int, default=30, help="with --robots 3: triples to run")
     args = parser.parse_args()
     start = time.perf_counter()
     # each half has its own generator, so a half runs the same pairs whatever the other's size
-    halves = {
-        "tight": run_half(TIGHT, args.tight, np.random.default_rng([args.seed, 1]), args.swinging),
-        "shipped": run_half(TRAINING_SCENARIOS, args.shipped, np.random.default_rng(args.seed), args.swinging),
-    }
+    if args.robots == 3:
+        halves = {"teams": run_half(TEAMS, args.teams, np.random.default_rng([args.seed, 3]), args.swinging, robots=3)}
+    else:
+        halves = {
+            "tight": run_half(TIGHT, args.tight, np.random.default_rng([args.seed, 1]), args.swinging),
+            "shipped": run_half(TRAINING_SCENARIOS, args.shipped, np.random.default_rng(args.seed), args.swinging),
+        }
     out = {name: summary(runs) for name, runs in halves.items()}
-    out["all"] = summary(halves["tight"] + halves["shipped"])
+    out["all"] = summary([run for runs in halves.values() for run in runs])
     out["wall_seconds"] = round(time.perf_counter() - start, 1)
     out["clearances_m"] = {"object": FAST.object_clearance, "base": FAST.base_clearance}
     out["runs_detail"] = halves
-    out["provenance"] = provenance(swinging_only=args.swinging, seed=args.seed)
+    out["provenance"] = provenance(swinging_only=args.swinging, seed=args.seed, robots=args.robots)
     print(json.dumps(out))
 
 

@@ -48,7 +48,7 @@ def sampled(args):
 
 
 def key(sample) -> tuple:
-    scenario, i, j = sample.scenario, sample.i, sample.j
+    scenario, (i, j) = sample.scenario, sample.ids
     return scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), i, j
 
 

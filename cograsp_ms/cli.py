@@ -15,7 +15,8 @@ from cograsp_ms.writing import check_output, json_text
 
 
 def _add_scenario_flags(parser: argparse.ArgumentParser, pair: bool = False) -> None:
-    """Scenario flags; with `pair`, also the ordered candidate pair (I J) to plan or run."""
+    """Scenario flags; with `pair`, also the ordered candidate pair (I J) to plan or run, or
+    a team of three (I J K) for three robots."""
     parser.add_argument("--scene", required=True, help="shipped scene name or path to a scene .json")
     parser.add_argument("--object", required=True, help="shipped object name or path to an object .json")
     parser.add_argument("--table", type=integer, default=0, help="index of the table the object starts on")
@@ -23,7 +24,9 @@ def _add_scenario_flags(parser: argparse.ArgumentParser, pair: bool = False) -> 
     yaw.add_argument("--yaw", type=integer, default=0, help="index into the scene's orientation grid over [-pi, pi)")
     yaw.add_argument("--yaw-rad", type=finite_float, default=None, help="object yaw in radians instead")
     if pair:
-        parser.add_argument("--pair", nargs=2, type=integer, required=True, metavar=("I", "J"))
+        team = parser.add_mutually_exclusive_group(required=True)
+        team.add_argument("--pair", nargs=2, type=integer, metavar=("I", "J"), help="robot 0 takes candidate I, robot 1 candidate J")
+        team.add_argument("--triple", nargs=3, type=integer, metavar=("I", "J", "K"), help="three robots: robot k takes the k-th candidate")
 
 
 def _add_output(parser: argparse.ArgumentParser, flag: str, folder: bool = False, **kwargs) -> None:
@@ -45,19 +48,25 @@ def _scenario(args):
     return Scenario.load(args.scene, args.object, args.table, yaw_index=args.yaw, yaw_rad=args.yaw_rad, flags=True)
 
 
-def _scenario_and_pair(args):
-    """(scenario, candidates, i, j): --pair checked against the candidates (cheap to find)
-    before any planning or physics starts; `plan` and `execute` share this check."""
+def _scenario_and_team(args):
+    """(scenario, candidates, ids): --pair (or --triple) checked against the candidates
+    (cheap to find) before any planning or physics starts; `plan` and `execute` share this."""
     from cograsp_ms.candidates import grasp_candidates
 
     scenario = _scenario(args)
     candidates = grasp_candidates(scenario)
     m = len(candidates)
-    for index in args.pair:
+    flag, ids = ("--pair", args.pair) if args.pair is not None else ("--triple", args.triple)
+    for index in ids:
         if not 0 <= index < m:
             why = "the scenario has no grasp candidates" if m == 0 else f"the scenario has {m} grasp candidates"
-            raise SpecError(f"--pair: candidate index {index} out of range 0..{m - 1} ({why})")
-    return scenario, candidates, *args.pair
+            raise SpecError(f"{flag}: candidate index {index} out of range 0..{m - 1} ({why})")
+    return scenario, candidates, tuple(ids)
+
+
+def _team_name(ids) -> str:
+    """ "pair (0, 7)" or "triple (1, 18, 48)"."""
+    return f"{'pair' if len(ids) == 2 else 'triple'} ({', '.join(map(str, ids))})"
 
 
 def _progress(args, total: int, desc: str, unit: str):
@@ -143,15 +152,15 @@ def _label(args) -> dict:
 
 
 def _plan(args) -> dict:
-    scenario, candidates, i, j = _scenario_and_pair(args)
+    scenario, candidates, ids = _scenario_and_team(args)
     from cograsp_ms.oracle import FeasibilityOracle
     from cograsp_ms.planning.trajectory import timed
 
     oracle = FeasibilityOracle(scenario, candidates=candidates)
-    plan, reason = oracle.plan(i, j)
+    plan, reason = oracle.plan(*ids)
     if plan is None:
         if not args.json:
-            print(f"pair ({i}, {j}) is infeasible: {reason}")
+            print(f"{_team_name(ids)} is infeasible: {reason}")
         return {"feasible": False, "reason": reason, "duration_s": None, "segments": 0, "min_clearance_m": None, "swings": False}
     check = plan.verify(scenario)
     reason = reason if check.ok else check.reason  # the planner's ok / ok_swing, as `label` counts it
@@ -164,14 +173,14 @@ def _plan(args) -> dict:
         from cograsp_ms.plan_view import draw_candidates, draw_scenario, draw_swept, save_figure
 
         fig, ax = plt.subplots(figsize=(8, 7))
-        draw_scenario(ax, scenario, robot_poses=[candidates[k].base_pose for k in (i, j)])
-        draw_candidates(ax, candidates, highlight=(i, j))
+        draw_scenario(ax, scenario, robot_poses=[candidates[k].base_pose for k in ids])
+        draw_candidates(ax, candidates, highlight=ids)
         draw_swept(ax, scenario, trajectory)
         save_figure(fig, args.plot)
     if not args.json:
         formation = "flexible (a base swings about its handle)" if plan.swings else "rigid"
         print(
-            f"pair ({i}, {j}) {reason}: {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance "
+            f"{_team_name(ids)} {reason}: {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance "
             f"{check.min_clearance_m * 100:.1f} cm, {formation} formation"
         )
     return {
@@ -185,23 +194,23 @@ def _plan(args) -> dict:
 
 
 def _execute(args) -> dict:
-    scenario, candidates, i, j = _scenario_and_pair(args)
-    from cograsp_ms.execution import execute_pair
+    scenario, candidates, ids = _scenario_and_team(args)
+    from cograsp_ms.execution import execute_team
     from cograsp_ms.oracle import FeasibilityOracle
 
     oracle = FeasibilityOracle(scenario, candidates=candidates)
-    result, video = execute_pair(scenario, i, j, video_dir=args.video, oracle=oracle, video_size=args.video_size, video_fps=args.video_fps)
+    result, video = execute_team(scenario, ids, video_dir=args.video, oracle=oracle, video_size=args.video_size, video_fps=args.video_fps)
     if not args.json:
-        print(_execution_line(i, j, result, video))
+        print(_execution_line(ids, result, video))
     return {**result.to_json(), "video": video}
 
 
-def _execution_line(i: int, j: int, result, video) -> str:
+def _execution_line(ids, result, video) -> str:
     """What a run measured, or, where nothing ran, why the planner found no plan."""
     if result.plan_reason is not None:
-        return f"pair ({i}, {j}): {result.reason} ({result.plan_reason})"
+        return f"{_team_name(ids)}: {result.reason} ({result.plan_reason})"
     return (
-        f"pair ({i}, {j}): {result.reason}; slip {result.max_slip_m * 1000:.1f} mm, reach "
+        f"{_team_name(ids)}: {result.reason}; slip {result.max_slip_m * 1000:.1f} mm, reach "
         f"{result.reach_min_m:.3f}-{result.reach_max_m:.3f} m, goal error {result.final_pos_err_m:.3f} m" + (f"; video {video}" if video else "")
     )
 
@@ -235,13 +244,13 @@ def build_parser() -> argparse.ArgumentParser:
     _add_output(label, "--labels-out", help='JSON {"candidates": [...], "S": [[...]]}')
     label.set_defaults(handler=_label)
 
-    plan = sub.add_parser("plan", help="transport trajectory for one ordered pair of candidates")
+    plan = sub.add_parser("plan", help="transport trajectory for one ordered pair (or triple) of candidates")
     _add_scenario_flags(plan, pair=True)
     _add_output(plan, "--plot", help="PNG with the swept footprints")
     _add_output(plan, "--trajectory-out", help="JSON trajectory sampled at 50 Hz")
     plan.set_defaults(handler=_plan)
 
-    execute = sub.add_parser("execute", help="full-physics run of one planned pair")
+    execute = sub.add_parser("execute", help="full-physics run of one planned pair (or triple)")
     _add_scenario_flags(execute, pair=True)
     _add_output(execute, "--video", folder=True, help="folder for the mp4 (overview camera)")
     add_video_arguments(execute)

@@ -1,4 +1,5 @@
 import json
+import math
 import os
 from contextlib import contextmanager
 
@@ -8,6 +9,7 @@ import pytest
 import torch
 
 import cograsp_ms  # noqa: F401  (registers the agent and tasks)
+from cograsp_ms.reasons import Reason
 
 
 def make_empty(**kwargs):
@@ -56,6 +58,23 @@ def assert_held_only_by_friction(env, actor):
             if isinstance(comp, sapien.physx.PhysxJointComponent):
                 linked = {comp.child.entity, comp.parent.entity if comp.parent is not None else None}
                 assert entity not in linked
+
+
+def assert_succeeded_on_plan(result, phases):
+    """The task's verdict and the per-step checks agree on success, and the object and the
+    bases stayed within a few centimetres of their planned poses in every phase."""
+    assert result.success and result.task_success and not result.task_fail, result
+    assert result.step_failure is None and result.reason == Reason.OK
+    assert result.max_slip_m < 0.02
+    assert result.final_pos_err_m <= 0.25
+    assert set(result.tracking_by_phase) == set(phases)
+    for stats in [result.to_json(), *result.tracking_by_phase.values()]:
+        errors = {k: v for k, v in stats.items() if "_err_" in k and not k.startswith("final")}
+        assert len(errors) == 8 and all(math.isfinite(v) for v in errors.values()), stats
+        assert stats["object_pos_err_max_m"] < 0.05 and stats["base_pos_err_max_m"] < 0.05, stats
+        assert stats["object_yaw_err_max_rad"] < 0.1 and stats["base_yaw_err_max_rad"] < 0.1, stats
+        assert stats["object_pos_err_p99_m"] <= stats["object_pos_err_max_m"]
+    assert json.loads(json.dumps(result.to_json()))["reason"] == "ok"
 
 
 @contextmanager

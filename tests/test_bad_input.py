@@ -128,6 +128,14 @@ def test_pair_out_of_range_is_rejected_alike_by_plan_and_execute(bad, command, p
     assert line == f"cograsp {command}: error: --pair: candidate index {culprit} out of range 0..13 (the scenario has 14 grasp candidates)"
 
 
+@pytest.mark.parametrize("command", ["plan", "execute"])
+def test_a_triple_is_checked_like_a_pair_and_not_given_with_one(bad, command):
+    line = bad(command, *LAB, "--triple", 0, 3, 14)
+    assert line == f"cograsp {command}: error: --triple: candidate index 14 out of range 0..13 (the scenario has 14 grasp candidates)"
+    bad(command, *LAB, "--pair", 0, 7, "--triple", 0, 3, 7, culprit=("--triple", "not allowed with", "--pair"))
+    bad(command, *LAB, culprit=("one of the arguments --pair --triple is required",))
+
+
 def test_output_naming_an_existing_folder(bad, tmp_path):
     (tmp_path / "taken").mkdir()
     bad("candidates", *LAB, "--plot", tmp_path / "taken", culprit=("--plot", "is a folder"))

@@ -1,11 +1,10 @@
 """Full-physics execution of planned pairs: friction grasps, tracking, checks."""
 
-import json
 import math
 
 import numpy as np
 import pytest
-from conftest import assert_held_only_by_friction, closing
+from conftest import assert_held_only_by_friction, assert_succeeded_on_plan, closing
 
 from cograsp_ms.execution import execute_pair, make_env
 from cograsp_ms.oracle import FeasibilityOracle
@@ -25,23 +24,6 @@ def first_feasible(oracle, seed=0):
         if oracle.plan(i, j)[0] is not None:
             return i, j
     raise AssertionError("no feasible pair found")
-
-
-def assert_succeeded_on_plan(result, phases):
-    """The task's verdict and the per-step checks agree on success, and the object and the
-    bases stayed within a few centimetres of their planned poses in every phase."""
-    assert result.success and result.task_success and not result.task_fail, result
-    assert result.step_failure is None and result.reason == Reason.OK
-    assert result.max_slip_m < 0.02
-    assert result.final_pos_err_m <= 0.25
-    assert set(result.tracking_by_phase) == set(phases)
-    for stats in [result.to_json(), *result.tracking_by_phase.values()]:
-        errors = {k: v for k, v in stats.items() if "_err_" in k and not k.startswith("final")}
-        assert len(errors) == 8 and all(math.isfinite(v) for v in errors.values()), stats
-        assert stats["object_pos_err_max_m"] < 0.05 and stats["base_pos_err_max_m"] < 0.05, stats
-        assert stats["object_yaw_err_max_rad"] < 0.1 and stats["base_yaw_err_max_rad"] < 0.1, stats
-        assert stats["object_pos_err_p99_m"] <= stats["object_pos_err_max_m"]
-    assert json.loads(json.dumps(result.to_json()))["reason"] == "ok"
 
 
 @pytest.mark.slow

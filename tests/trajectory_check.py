@@ -5,6 +5,7 @@ the sampled trajectory (interpolated to 5 mm / 0.5 degree) with shapely. Only th
 footprint comes from the package: the URDF's collision box, as robot_model reads it.
 """
 
+import itertools
 import json
 import math
 
@@ -67,7 +68,7 @@ def check_trajectory_file(trajectory_path, scene_path, object_path, reach=(0.35,
             d = math.hypot(robots[k][0] - gx, robots[k][1] - gy)
             if not reach[0] - 1e-6 <= d <= reach[1] + 1e-6:
                 problems.append(f"base {k} out of reach ({d:.3f} m)")
-        if feet[0].intersects(feet[1]):
+        if any(a.intersects(b) for a, b in itertools.combinations(feet, 2)):
             problems.append("bases collide")
         if problems:
             break

@@ -13,8 +13,8 @@ most 0.66 N m held, every run at 0.74 N m or more slipped (and so did vertical l
 28 N per gripper). Dynamic loads of the carry (<= 0.35 m/s^2) add a few percent.
 
 Three grasps or more whose handles are not in a line carry the weight by vertical forces
-alone (the paper's N-robot team): the forces that balance the weight and its moments,
-smallest first (least squares), each within the pad's limit; whatever moment vertical
+alone (the paper's N-robot team): forces that carry the weight and balance its moments
+(the most even of them), each within the pad's limit; whatever moment vertical
 forces cannot take (handles in a line) is shared by the grippers as for a pair. And
 whatever friction allows, the arms together lift at most their payload (0.5 kg each):
 an object of 1.2 kg needs three robots.
@@ -58,15 +58,16 @@ def hold_loads(obj: ObjectSpec, a: int, b: int) -> tuple[float, float]:
 
 def team_loads(obj: ObjectSpec, handles) -> tuple[float, float]:
     """(moment per gripper N m, largest vertical force per gripper N) to hold the object
-    statically by three or more handles: the least-squares vertical forces balancing the
-    weight and its two horizontal moments; the moment they leave shared by the grippers."""
-    points = np.array([obj.handles[k].position for k in handles], dtype=float)
-    weight = obj.mass * GRAVITY
-    balance = np.vstack([np.ones(len(points)), points.T])  # rows: force, moment about y (x), about x (y)
-    wanted = weight * np.array([1.0, *centre_of_mass(obj)])
-    forces = np.linalg.lstsq(balance, wanted, rcond=None)[0]
-    left = balance @ forces - wanted
-    return float(np.hypot(left[1], left[2])) / len(points), float(np.abs(forces).max())
+    statically by three or more handles: vertical forces that carry the weight exactly and
+    balance its moments as far as they can (least squares; of those, the most even ones);
+    the moment they leave (handles in a line) is shared by the grippers."""
+    arms = np.array([obj.handles[k].position for k in handles], dtype=float) - centre_of_mass(obj)
+    n, weight = len(arms), obj.mass * GRAVITY
+    even = np.full(n, weight / n)
+    spread = np.linalg.svd(np.ones((1, n)))[2][1:].T  # (n, n - 1): changes that keep the total
+    change = np.linalg.lstsq(arms.T @ spread, -arms.T @ even, rcond=None)[0]
+    forces = even + spread @ change
+    return float(np.linalg.norm(arms.T @ forces)) / n, float(np.abs(forces).max())
 
 
 def can_hold(obj: ObjectSpec, a: int, b: int) -> bool:
