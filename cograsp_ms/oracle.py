@@ -36,6 +36,27 @@ class Labels:
         }
 
 
+@dataclass
+class TeamLabels:
+    """Every unordered triple (a < b < c) of candidates on three different handles, with the
+    planner's verdict: what a three-robot scenario's ranking is measured against."""
+
+    candidates: list[Candidate]
+    triples: np.ndarray  # (n, 3) int32
+    codes: np.ndarray  # (n,) int8: Reason.code of each
+    seconds: float
+    provenance: dict = field(default_factory=dict)
+
+    @property
+    def feasible(self) -> np.ndarray:
+        """(n,) bool."""
+        return np.isin(self.codes, [Reason.OK.code, Reason.OK_SWING.code])
+
+    def reasons(self) -> dict[str, int]:
+        values, counts = np.unique(self.codes, return_counts=True)
+        return {str(Reason.from_code(v)): int(n) for v, n in zip(values, counts)}
+
+
 class FeasibilityOracle:
     def __init__(self, scenario: Scenario, config: PlannerConfig = FAST, candidates: list[Candidate] | None = None):
         self.scenario = scenario
@@ -57,6 +78,28 @@ class FeasibilityOracle:
             if progress is not None:
                 progress(i)
         return Labels(self.candidates, S, reasons, time.perf_counter() - start, self.planner.provenance, codes)
+
+    def label_triples(self, progress=None) -> TeamLabels:
+        """Plan every unordered triple on three different handles, in index order (robot k
+        takes the k-th); `progress(done)` after each first index. The robots are identical
+        and a team's formation is rigid, so one order of a triple stands for all six."""
+        start = time.perf_counter()
+        handle = np.array([c.handle for c in self.candidates], dtype=np.int64)
+        m = len(handle)
+        triples, codes = [], []
+        for i in range(m):
+            for j in range(i + 1, m):
+                if handle[j] == handle[i]:
+                    continue
+                for k in range(j + 1, m):
+                    if handle[k] in (handle[i], handle[j]):
+                        continue
+                    triples.append((i, j, k))
+                    codes.append(self.planner.plan(i, j, k)[1].code)
+            if progress is not None:
+                progress(i)
+        triples = np.array(triples, dtype=np.int32).reshape(-1, 3)
+        return TeamLabels(self.candidates, triples, np.array(codes, dtype=np.int8), time.perf_counter() - start, self.planner.provenance)
 
     def screen(self, i: int, j: int) -> Reason | None:
         """The planner's screens of the pair (TransportPlanner.screen; symmetric)."""

@@ -54,7 +54,7 @@ def draw_candidates(ax, candidates, highlight=()) -> None:
 
 
 def draw_swept(ax, scenario: Scenario, trajectory, every: int = 25) -> None:
-    """Object outlines and both footprints along a timed trajectory."""
+    """Object outlines and every base's footprint along a timed trajectory."""
     from shapely import affinity
 
     for k in range(0, len(trajectory.t), every):
@@ -63,8 +63,8 @@ def draw_swept(ax, scenario: Scenario, trajectory, every: int = 25) -> None:
         _fill(ax, outline, facecolor="none", edgecolor="#3366cc", linewidth=0.5, alpha=0.6)
         for pose in trajectory.robots[k]:
             _fill(ax, robot_model.footprint_polygon(pose), facecolor="none", edgecolor="#e6b800", linewidth=0.5, alpha=0.6)
-    for i in range(2):
-        ax.plot(trajectory.robots[:, i, 0], trajectory.robots[:, i, 1], lw=1, color=("#c60", "#06c")[i])
+    for i in range(trajectory.robots.shape[1]):
+        ax.plot(trajectory.robots[:, i, 0], trajectory.robots[:, i, 1], lw=1, color=("#c60", "#06c", "#393")[i % 3])
 
 
 def save_figure(fig, out) -> str:

@@ -120,7 +120,7 @@ def draw_inset(frame: np.ndarray, map_image: np.ndarray, extent, trajectory, pos
     scale = side / map_image.shape[0]
     inset = cv2.resize(np.ascontiguousarray(map_image[..., :3]), (side, side), interpolation=cv2.INTER_NEAREST)
     thick = max(1, side // 160)
-    for k in range(2):
+    for k in range(trajectory.robots.shape[1]):
         path = (to_pixels(trajectory.robots[:, k, :2], extent, map_image.shape[0]) * scale).astype(np.int32)
         cv2.polylines(inset, [path], False, COLOURS["base"], thick, cv2.LINE_AA)
     path = (to_pixels(trajectory.object[:, :2], extent, map_image.shape[0]) * scale).astype(np.int32)

@@ -53,13 +53,16 @@ def random_topk(S: np.ndarray, handle: np.ndarray, ks=KS, allowed: np.ndarray | 
     (and, with an `allowed` (m, m) mask, allowed ones)."""
     upper = np.triu(eligible(handle) if allowed is None else eligible(handle) & allowed, 1)
     n, f = int(upper.sum()), int(((S | S.T) & upper).sum())
-    out = {}
-    for k in ks:
-        miss = 1.0  # C(n - f, k) / C(n, k) as a product, exact in floats for any n
-        for t in range(min(k, n)):
-            miss *= max(n - f - t, 0) / (n - t)
-        out[k] = 1.0 - miss
-    return out
+    return {k: random_hit_probability(n, f, k) for k in ks}
+
+
+def random_hit_probability(n: int, f: int, k: int) -> float:
+    """Probability that k distinct draws from n items, f of them feasible, hold a feasible
+    one: 1 - C(n - f, k) / C(n, k), as a product (exact in floats for any n)."""
+    miss = 1.0
+    for t in range(min(k, n)):
+        miss *= max(n - f - t, 0) / (n - t)
+    return 1.0 - miss
 
 
 def pair_probabilities(A: np.ndarray, S: np.ndarray, tau: float) -> tuple[np.ndarray, np.ndarray]:

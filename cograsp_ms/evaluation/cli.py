@@ -52,6 +52,16 @@ def add_parsers(sub, add_output) -> None:
     add_video_arguments(p)
     p.set_defaults(handler=_evaluate)
 
+    t = sub.add_parser("evaluate-teams", help="three-robot scenarios: the CE model's triples against random, offline and (--physics) in full physics")
+    t.add_argument("--split", required=True, help="a split of three-robot scenarios (shipped: teams) or a split .json")
+    t.add_argument("--model", default=None, help="CE checkpoint (default: the bundled one; a two-robot checkpoint ranks triples unchanged)")
+    t.add_argument("--k", nargs="+", type=positive_int, default=[1, 3, 5], help="top-k and success@k reported for these k")
+    t.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
+    t.add_argument("--seed", type=seed, default=0, help="seed of the random order (per scenario)")
+    t.add_argument("--physics", action="store_true", help="also execute each policy's triples in full physics until one carries the object")
+    add_output(t, "--out", folder=True, default=None, help="folder for episodes.jsonl and summary.json (default: outputs/evaluate-teams/SPLIT)")
+    t.set_defaults(handler=_evaluate_teams)
+
 
 def _evaluate(args) -> dict:
     from cograsp_ms.dataset.splits import load_split
@@ -95,3 +105,26 @@ def _evaluate(args) -> dict:
         print(f"{summary['episodes']} scenarios, {run['seconds']:.0f} s; report {report}")
     model = settings.model if set(names) & set(MODEL_POLICIES) else None
     return {**summary, "model": model, "out": out, "report": report, "seconds": run["seconds"]}
+
+
+def _evaluate_teams(args) -> dict:
+    from cograsp_ms.dataset.splits import load_split
+    from cograsp_ms.evaluation.teams import TeamSettings, evaluate_teams
+    from cograsp_ms.policies.pair_policies import BUNDLED_MODEL, load_policy
+    from cograsp_ms.writing import check_output, write_json_atomic
+
+    split = load_split(args.split)
+    out = args.out or str(Path("outputs/evaluate-teams") / split.name)
+    check_output(out, "--out", folder=True)
+    load_policy("ce", args.model)  # a bad checkpoint fails here, before any work
+    settings = TeamSettings(model=str(args.model or BUNDLED_MODEL), ks=tuple(sorted(set(args.k))), seed=args.seed, physics=args.physics)
+    with terminal_progress(args.json, lambda: tqdm_bar(f"evaluate-teams {split.name}")) as bar:
+        summary = evaluate_teams(split, out, settings, args.limit, None if bar is None else (lambda done: bar.update(done - bar.n)))
+    write_json_atomic(Path(out) / "summary.json", summary)
+    if not args.json:
+        for policy in ("ce", "random"):
+            kinds = ["top"] + (["success@"] if args.physics else [])
+            print(f"{policy:>7}: " + "  ".join(f"{kind}{k} {format_rate(summary[policy][f'{kind}{k}'])}" for kind in kinds for k in settings.ks))
+        print("random's exact expectation: " + "  ".join(f"top{k} {100 * v:.1f} %" for k, v in zip(settings.ks, summary["random_expected"].values())))
+        print(f"{summary['with_feasible_triple']} of {summary['scenarios']} scenarios with a feasible triple; {out}")
+    return {**summary, "out": out}

@@ -1,0 +1,157 @@
+"""`cograsp evaluate-teams`: three-robot scenarios, the CE model's triples against random.
+
+Per scenario of a split: the task's map image, the grasp candidates, and every unordered
+triple on three different handles labelled by the planner (FeasibilityOracle.label_triples:
+exhaustive, so the random baseline is exact). Each policy orders the triples:
+- `ce`: the checkpoint's ranking (team_ranking.py: the paper's N-robot affinity, from the
+  same networks that score pairs);
+- `random`: a uniform order, seeded per scenario.
+Offline top-k: a feasible triple among the policy's first k (for random, its exact
+expectation 1 - C(n - f, k) / C(n, k) as well). With `physics`, success@k as the pair
+protocol counts it: the policy's triples are tried in order, an infeasible one a failed
+attempt, a feasible one executed in full physics, until one carries the object or max(k)
+attempts are spent. Scenarios without a feasible triple count for neither.
+
+Episodes stream to OUT/episodes.jsonl (evaluation/episodes.py), one per (scenario, policy):
+a rerun of the same command skips the ones on file.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cograsp_ms.ce.metrics import random_hit_probability
+from cograsp_ms.evaluation.episodes import EpisodeStore
+from cograsp_ms.provenance import file_sha256, provenance
+from cograsp_ms.stats import rate
+
+POLICIES = ("ce", "random")
+EPISODES = "episodes.jsonl"
+
+
+@dataclass(frozen=True)
+class TeamSettings:
+    model: str
+    ks: tuple[int, ...] = (1, 3, 5)
+    seed: int = 0
+    physics: bool = False
+
+    def comparable(self, split) -> dict:
+        return {
+            "split": split.name,
+            "split_sha256": split.sha256,
+            "model_sha256": file_sha256(self.model),
+            **{k: v for k, v in asdict(self).items() if k != "model"},
+            "ks": list(self.ks),
+        }
+
+
+def policy_orders(model, image: np.ndarray, scenario, candidates, triples: np.ndarray, k: int, seed) -> dict[str, list[tuple[int, ...]]]:
+    """Each policy's first k triples (sorted indices) of the labelled `triples`."""
+    import torch
+
+    from cograsp_ms.ce.team_ranking import ranked_triples
+    from cograsp_ms.dataset.record import model_inputs
+
+    V, G, handle = model_inputs(scenario, candidates)
+    image = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1)
+    with torch.inference_mode():
+        A = model.affinity(image, torch.from_numpy(V), torch.from_numpy(G), torch.from_numpy(handle))
+    rng = np.random.default_rng(seed)
+    shuffled = triples[rng.permutation(len(triples))[:k]]
+    return {"ce": ranked_triples(A.numpy(), k), "random": [tuple(int(v) for v in t) for t in shuffled]}
+
+
+def evaluate_scenario(entry, index: int, model, renderer, settings: TeamSettings) -> list[dict]:
+    """The episodes of one split scenario, one per policy."""
+    from cograsp_ms.execution import execute_plan
+    from cograsp_ms.oracle import FeasibilityOracle
+
+    start = time.perf_counter()
+    scenario = entry.load()
+    oracle = FeasibilityOracle(scenario)
+    labels = oracle.label_triples()
+    label_seconds = time.perf_counter() - start
+    feasible = {tuple(int(v) for v in t) for t in labels.triples[labels.feasible]}
+    n, f, k_max = len(labels.triples), len(feasible), max(settings.ks)
+    image = renderer.render(entry)[0]
+    orders = policy_orders(model, image, scenario, oracle.candidates, labels.triples, k_max, [settings.seed, index])
+    common = dict(index=index, scenario=entry.key(), candidates=len(oracle.candidates), triples=n, feasible_triples=f, label_seconds=label_seconds)
+    episodes = []
+    for policy in POLICIES:
+        tried = orders[policy]
+        hits = [t in feasible for t in tried]
+        episode = dict(
+            **common,
+            policy=policy,
+            tried=[list(t) for t in tried],
+            offline={str(k): any(hits[:k]) for k in settings.ks},
+            random_expected={str(k): random_hit_probability(n, f, k) for k in settings.ks},
+        )
+        if settings.physics:
+            episode["attempts"] = _attempts(scenario, oracle, tried, execute_plan)
+        episodes.append(episode)
+    return episodes
+
+
+def _attempts(scenario, oracle, tried, execute_plan) -> list[dict]:
+    """The triples tried in order until one carries the object: planner verdict, and for a
+    plan its execution's reason."""
+    attempts = []
+    for ids in tried:
+        plan, reason = oracle.plan(*ids)
+        attempt = {"triple": list(ids), "plan": str(reason)}
+        if plan is not None:
+            result, _ = execute_plan(scenario, tuple(oracle.candidates[k] for k in ids), plan)
+            attempt.update(success=result.success, reason=str(result.reason), max_slip_m=result.max_slip_m)
+        attempts.append(attempt)
+        if attempt.get("success"):
+            break
+    return attempts
+
+
+def evaluate_teams(split, out: str | Path, settings: TeamSettings, limit: int | None = None, progress=None) -> dict:
+    """Every scenario of `split` (the first `limit`), resumed from OUT/episodes.jsonl."""
+    from cograsp_ms.ce.checkpoint import load_model
+    from cograsp_ms.dataset.record import MapRenderer
+
+    model = load_model(settings.model)[0]
+    store = EpisodeStore(Path(out) / EPISODES, settings.comparable(split), provenance(settings=asdict(settings)))
+    renderer = MapRenderer()
+    start = time.perf_counter()
+    try:
+        for index, entry in enumerate(split.scenarios[:limit]):
+            if all((index, p) in store.done for p in POLICIES):
+                continue
+            for episode in evaluate_scenario(entry, index, model, renderer, settings):
+                store.append(episode)
+            if progress is not None:
+                progress(index + 1)
+    finally:
+        renderer.close()
+    return summarise(store.episodes, settings.ks, time.perf_counter() - start)
+
+
+def summarise(episodes: list[dict], ks, seconds: float) -> dict:
+    """Per policy over the scenarios with a feasible triple: offline top-k (and random's
+    exact expectation), and success@k where physics ran."""
+    counted = [e for e in episodes if e["feasible_triples"] > 0]
+    out = {"scenarios": len({e["index"] for e in episodes}), "with_feasible_triple": len({e["index"] for e in counted}), "seconds": seconds}
+    for policy in POLICIES:
+        mine = [e for e in counted if e["policy"] == policy]
+        entry = {f"top{k}": rate(sum(e["offline"][str(k)] for e in mine), len(mine)) for k in ks}
+        if mine and "attempts" in mine[0]:
+            entry.update({f"success@{k}": rate(sum(_succeeded_within(e["attempts"], k) for e in mine), len(mine)) for k in ks})
+        out[policy] = entry
+    random = [e for e in counted if e["policy"] == "random"]
+    out["random_expected"] = {f"top{k}": float(np.mean([e["random_expected"][str(k)] for e in random])) if random else None for k in ks}
+    out["feasible_fraction"] = float(np.mean([e["feasible_triples"] / e["triples"] for e in counted])) if counted else None
+    return out
+
+
+def _succeeded_within(attempts: list[dict], k: int) -> bool:
+    return any(a.get("success") for a in attempts[:k])
