@@ -198,6 +198,7 @@ class TransportPlanner:
         self._handed: dict[int, str] = {}
         """Candidates handed (with all their pairs) to a fallback planner: its attribute name."""
         self._swings_alone: set[int] = set()
+        self._team_statics: dict[tuple[int, ...], bool] = {}
         self._workspace = Workspace()
 
     @cached_property
@@ -500,6 +501,23 @@ class TransportPlanner:
         return np.array([[a != b and can_hold(obj, a, b) for b in range(n)] for a in range(n)])
 
     @cached_property
+    def _overlaps(self) -> np.ndarray:
+        """(m, m) bool: the candidates whose base footprints at the grasp intersect (a
+        team's screen asks for three of its entries, m^3 times)."""
+        feet = np.array(self._footprints, dtype=object)
+        a, b = shapely.STRtree(feet).query(feet, predicate="intersects")
+        out = np.zeros((len(feet), len(feet)), dtype=bool)
+        out[a, b] = True
+        return out
+
+    def _team_holds(self, handles: tuple[int, ...]) -> bool:
+        """statics.can_hold_team of sorted handles, memoised (a scenario asks each handle
+        triple for every team of candidates on it)."""
+        if handles not in self._team_statics:
+            self._team_statics[handles] = can_hold_team(self.scenario.obj, handles)
+        return self._team_statics[handles]
+
+    @cached_property
     def _base_obstacles(self):
         return shapely.union(self.scenario.walls, self.scenario.tables)
 
@@ -522,9 +540,11 @@ class TransportPlanner:
         handles = [self.candidates[k].handle for k in ids]
         if len(set(handles)) < len(ids):
             return Reason.SAME_HANDLE
-        if any(self._footprints[a].intersects(self._footprints[b]) for a, b in itertools.combinations(ids, 2)):
+        if len(ids) == 2 and self._footprints[ids[0]].intersects(self._footprints[ids[1]]):
             return Reason.BASES_OVERLAP
-        if not (self._holds[handles[0], handles[1]] if len(ids) == 2 else can_hold_team(self.scenario.obj, handles)):
+        if len(ids) > 2 and any(self._overlaps[a, b] for a, b in itertools.combinations(ids, 2)):
+            return Reason.BASES_OVERLAP
+        if not (self._holds[handles[0], handles[1]] if len(ids) == 2 else self._team_holds(tuple(sorted(handles)))):
             return Reason.GRASPS_CANNOT_HOLD
         if self.config.prune_singles and not all(self.single_feasible(k) for k in ids):
             return Reason.SINGLE_ROBOT_BLOCKED

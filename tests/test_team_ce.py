@@ -1,0 +1,121 @@
+"""The CE model for teams of three: the exact top-k of triples, the N-robot objective over
+tuples, and the offline evaluation of a checkpoint's triples against random."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+import torch
+
+from cograsp_ms.ce.loss import negative_sampling_loss
+from cograsp_ms.ce.metrics import random_hit_probability
+from cograsp_ms.ce.team_loss import partners, sample_team_contexts, team_context_size, tuple_scores
+from cograsp_ms.ce.team_ranking import every_triple, ranked_triples
+from cograsp_ms.dataset.splits import load_split
+from cograsp_ms.evaluation.episodes import read_episodes
+from cograsp_ms.evaluation.teams import TeamSettings, evaluate_teams
+from cograsp_ms.paths import ASSET_DIR
+from cograsp_ms.policies.pair_policies import BUNDLED_MODEL
+
+
+def affinity(m: int, handles: int, seed: int, ties: bool) -> np.ndarray:
+    rng = np.random.default_rng(seed)
+    A = rng.normal(size=(m, m))
+    A = np.round(A, 1) if ties else A
+    handle = rng.integers(0, handles, m)
+    A[handle[:, None] == handle[None, :]] = -np.inf
+    return A
+
+
+@pytest.mark.parametrize("m, handles", [(4, 3), (12, 4), (30, 10), (60, 20)])
+def test_ranked_triples_are_the_exact_top_k_of_every_triple(m, handles):
+    """Against the enumeration of all triples, ties (rounded scores) broken by index."""
+    for seed in range(12):
+        A = affinity(m, handles, seed, ties=seed % 2 == 0)
+        triples, score = every_triple(A)
+        order = sorted(range(len(score)), key=lambda n: (-score[n], tuple(triples[n])))
+        for k in (1, 3, 5, 20):
+            assert ranked_triples(A, k) == [tuple(int(v) for v in triples[n]) for n in order[:k]]
+
+
+def test_a_triple_scores_the_mean_of_its_centres_n_robot_affinities():
+    """Paper Sec. III-E: A(c, {j, k}) = (A[c, j] + A[c, k]) / 2; a triple is scored by the
+    mean over its three choices of centre."""
+    A = affinity(9, 9, 3, ties=False)
+    triples, score = every_triple(A)
+    a, b, c = triples[0]
+    centred = [(A[x, y] + A[x, z]) / 2 for x, y, z in ((a, b, c), (b, a, c), (c, a, b))]
+    assert score[0] == pytest.approx(np.mean(centred))
+
+
+def test_team_contexts_hold_every_partner_tuple_and_uniform_infeasible_ones():
+    rng = np.random.default_rng(0)
+    m = 12
+    triples = np.array([t for t in ((a, b, c) for a in range(m) for b in range(a + 1, m) for c in range(b + 1, m))])
+    feasible = rng.random(len(triples)) < 0.1
+    dc, bad = partners(triples, feasible, m)
+    K = team_context_size(dc, 1.1)
+    assert K == math.ceil(1.1 * max(len(d) for d in dc))
+    centres = [c for c in range(m) if dc[c]]
+    batch = sample_team_contexts(dc, bad, centres, K, np.random.default_rng(1))
+    for row, c in enumerate(centres):
+        n = int(batch.count[row])
+        seq = batch.index[row, : batch.lengths[row]].tolist()
+        assert seq == sorted(seq) and c not in seq
+        named = [tuple(sorted((seq[p], seq[q]))) for p, q in batch.tuples[row, :n].tolist()]
+        positive = batch.positive[row, :n].tolist()
+        assert sorted(t for t, ok in zip(named, positive) if ok) == sorted(dc[c])
+        assert all(t in bad[c] for t, ok in zip(named, positive) if not ok)
+        assert n == min(K, len(dc[c]) + len(bad[c])) and len(set(named)) == n
+        assert set(seq) == {j for t in named for j in t}
+
+
+def test_the_team_objective_prefers_embeddings_that_score_feasible_tuples_higher():
+    """tuple_scores is the mean of the two context embeddings dotted with the centre's, and
+    the loss is lower when the positive tuples score high than when they score low."""
+    g = torch.Generator().manual_seed(0)
+    e_centre = torch.nn.functional.normalize(torch.randn(2, 8, generator=g), dim=-1)
+    e_context = torch.nn.functional.normalize(torch.randn(2, 5, 8, generator=g), dim=-1)
+    tuples = torch.tensor([[[0, 1], [2, 3], [1, 4]], [[0, 2], [3, 4], [0, 0]]])
+    scores = tuple_scores(e_centre, e_context, tuples)
+    assert scores[0, 1] == pytest.approx(float((e_context[0, 2] + e_context[0, 3]) / 2 @ e_centre[0]))
+    positive = torch.tensor([[True, False, False], [True, False, False]])
+    count = torch.tensor([3, 2])
+    ranked = torch.tensor([[1.0, -1.0, -1.0], [1.0, -1.0, 0.0]])
+    assert negative_sampling_loss(ranked, positive, count, 0.1) < negative_sampling_loss(-ranked, positive, count, 0.1)
+
+
+@pytest.fixture(scope="module")
+def team_split(tmp_path_factory):
+    """One hall scenario of a 1.2 kg plate with three handles: few candidates, so every
+    triple is labelled in seconds."""
+    folder = tmp_path_factory.mktemp("teams")
+    side = 0.7
+    corners = [[side * math.cos(a), side * math.sin(a)] for a in np.deg2rad([90, 210, 330])]
+    mids = [[(p[0] + q[0]) / 2, (p[1] + q[1]) / 2] for p, q in zip(corners, corners[1:] + corners[:1])]
+    plate = {"polygon": corners, "thickness": 0.02, "mass": 1.2, "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in mids]}
+    (folder / "plate.json").write_text(json.dumps(plate))
+    scene = str(ASSET_DIR / "scenes" / "hall.json")
+    split = {"name": "plate", "groups": [{"scenes": [scene], "objects": ["plate.json"], "tables": [0], "yaws": 24, "yaw_indices": [0]}]}
+    (folder / "split.json").write_text(json.dumps(split))
+    return load_split(folder / "split.json"), folder
+
+
+def test_evaluate_teams_ranks_labelled_triples_and_resumes(team_split, tmp_path):
+    split, _ = team_split
+    settings = TeamSettings(model=str(BUNDLED_MODEL), ks=(1, 3))
+    summary = evaluate_teams(split, tmp_path, settings)
+    _, episodes, _ = read_episodes(tmp_path / "episodes.jsonl")
+    assert [e["policy"] for e in episodes] == ["ce", "random"] and summary["scenarios"] == 1
+    ce, random = episodes
+    n, f = ce["triples"], ce["feasible_triples"]
+    assert 0 < f <= n and summary["with_feasible_triple"] == 1
+    assert random["random_expected"] == {str(k): random_hit_probability(n, f, k) for k in (1, 3)}
+    assert summary["random_expected"]["top1"] == pytest.approx(f / n)
+    for episode in episodes:
+        assert len(episode["tried"]) == 3 and all(a < b < c for a, b, c in episode["tried"])
+        assert summary[episode["policy"]]["top1"]["k"] == int(episode["offline"]["1"])
+    again = evaluate_teams(split, tmp_path, settings)  # everything on file: nothing recomputed
+    assert read_episodes(tmp_path / "episodes.jsonl")[1] == episodes
+    assert {k: v for k, v in again.items() if k != "seconds"} == {k: v for k, v in summary.items() if k != "seconds"}
