@@ -57,6 +57,18 @@ class TeamLabels:
         return {str(Reason.from_code(v)): int(n) for v, n in zip(values, counts)}
 
 
+def eligible_triples(handle: np.ndarray) -> np.ndarray:
+    """(n, 3) int32: every a < b < c of candidates on three different handles, in order."""
+    m = len(handle)
+    pairs = np.argwhere(np.triu(handle[:, None] != handle[None, :], 1))
+    out = []
+    for a, b in pairs:  # pairs come in (a, b) order: the triples too
+        c = np.arange(b + 1, m)
+        c = c[(handle[c] != handle[a]) & (handle[c] != handle[b])]
+        out.append(np.column_stack([np.full(len(c), a), np.full(len(c), b), c]))
+    return np.concatenate(out).astype(np.int32) if out else np.zeros((0, 3), dtype=np.int32)
+
+
 class FeasibilityOracle:
     def __init__(self, scenario: Scenario, config: PlannerConfig = FAST, candidates: list[Candidate] | None = None):
         self.scenario = scenario
@@ -79,27 +91,21 @@ class FeasibilityOracle:
                 progress(i)
         return Labels(self.candidates, S, reasons, time.perf_counter() - start, self.planner.provenance, codes)
 
-    def label_triples(self, progress=None) -> TeamLabels:
-        """Plan every unordered triple on three different handles, in index order (robot k
-        takes the k-th); `progress(done)` after each first index. The robots are identical
+    def label_triples(self, limit: int | None = None, seed=0, progress=None) -> TeamLabels:
+        """Plan every unordered triple on three different handles (robot k takes the k-th
+        index), or, where there are more than `limit`, a uniform sample of `limit` of them
+        drawn with `seed`; `progress(done, total)` now and then. The robots are identical
         and a team's formation is rigid, so one order of a triple stands for all six."""
         start = time.perf_counter()
-        handle = np.array([c.handle for c in self.candidates], dtype=np.int64)
-        m = len(handle)
-        triples, codes = [], []
-        for i in range(m):
-            for j in range(i + 1, m):
-                if handle[j] == handle[i]:
-                    continue
-                for k in range(j + 1, m):
-                    if handle[k] in (handle[i], handle[j]):
-                        continue
-                    triples.append((i, j, k))
-                    codes.append(self.planner.plan(i, j, k)[1].code)
-            if progress is not None:
-                progress(i)
-        triples = np.array(triples, dtype=np.int32).reshape(-1, 3)
-        return TeamLabels(self.candidates, triples, np.array(codes, dtype=np.int8), time.perf_counter() - start, self.planner.provenance)
+        triples = eligible_triples(np.array([c.handle for c in self.candidates], dtype=np.int64))
+        if limit is not None and len(triples) > limit:
+            triples = triples[np.sort(np.random.default_rng(seed).choice(len(triples), size=limit, replace=False))]
+        codes = np.empty(len(triples), dtype=np.int8)
+        for n, ids in enumerate(triples.tolist()):
+            codes[n] = self.planner.plan(*ids)[1].code
+            if progress is not None and (n % 1000 == 999 or n == len(triples) - 1):
+                progress(n + 1, len(triples))
+        return TeamLabels(self.candidates, triples, codes, time.perf_counter() - start, self.planner.provenance)
 
     def screen(self, i: int, j: int) -> Reason | None:
         """The planner's screens of the pair (TransportPlanner.screen; symmetric)."""

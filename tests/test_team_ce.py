@@ -107,11 +107,15 @@ def test_evaluate_teams_ranks_labelled_triples_and_resumes(team_split, tmp_path)
     settings = TeamSettings(model=str(BUNDLED_MODEL), ks=(1, 3))
     summary = evaluate_teams(split, tmp_path, settings)
     _, episodes, _ = read_episodes(tmp_path / "episodes.jsonl")
-    assert [e["policy"] for e in episodes] == ["ce", "random"] and summary["scenarios"] == 1
-    ce, random = episodes
+    assert [e["policy"] for e in episodes] == ["ce", "ce_screened", "random"] and summary["scenarios"] == 1
+    ce, screened, random = episodes
     n, f = ce["triples"], ce["feasible_triples"]
     assert 0 < f <= n and summary["with_feasible_triple"] == 1
     assert random["random_expected"] == {str(k): random_hit_probability(n, f, k) for k in (1, 3)}
+    assert random["random_screened_expected"] == {str(k): random_hit_probability(ce["screened_triples"], f, k) for k in (1, 3)}
+    assert all(
+        reason not in ("same_handle", "bases_overlap", "grasps_cannot_hold", "single_robot_blocked") for reason in _reasons(split, screened["tried"])
+    )
     assert summary["random_expected"]["top1"] == pytest.approx(f / n)
     for episode in episodes:
         assert len(episode["tried"]) == 3 and all(a < b < c for a, b, c in episode["tried"])
@@ -119,3 +123,14 @@ def test_evaluate_teams_ranks_labelled_triples_and_resumes(team_split, tmp_path)
     again = evaluate_teams(split, tmp_path, settings)  # everything on file: nothing recomputed
     assert read_episodes(tmp_path / "episodes.jsonl")[1] == episodes
     assert {k: v for k, v in again.items() if k != "seconds"} == {k: v for k, v in summary.items() if k != "seconds"}
+    other = tmp_path / "other_seed"  # the labels are reused from the first run's folder, not planned again
+    rerun = evaluate_teams(split, other, TeamSettings(model=str(BUNDLED_MODEL), ks=(1, 3), seed=1), labels=tmp_path / "labels")
+    _, redone, _ = read_episodes(other / "episodes.jsonl")
+    assert [e["label_seconds"] for e in redone] == [e["label_seconds"] for e in episodes] and rerun["random_expected"] == summary["random_expected"]
+
+
+def _reasons(split, triples) -> list[str]:
+    from cograsp_ms.oracle import FeasibilityOracle
+
+    oracle = FeasibilityOracle(split.scenarios[0].load())
+    return [str(oracle.planner.screen(*t) or "passes") for t in triples]

@@ -16,9 +16,11 @@ import torch
 
 from cograsp_ms.ce.inputs import prepare
 from cograsp_ms.ce.protocols import split
+from cograsp_ms.ce.team_loss import partners
 from cograsp_ms.dataset.identity import dataset_identities
 from cograsp_ms.dataset.store import verify
 from cograsp_ms.dataset.torch_data import ScenarioDataset
+from cograsp_ms.reasons import Reason
 
 SPLITS = ("train", "val", "test", "all")
 
@@ -47,6 +49,8 @@ class Canonical:
     gf: torch.Tensor
     S: np.ndarray
     handle: np.ndarray
+    teams: tuple[list, list] | None = None
+    """A three-robot scenario's (DC, infeasible) context tuples of each centre (team_loss.partners)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -73,13 +77,21 @@ def load_scenarios(path: str | Path, indices) -> list[TrainingScenario]:
     for k in range(len(dataset)):
         item = dataset[k]
         image = (item["map"] * 255).round().to(torch.uint8)
-        out.append(training_scenario(item["index"], image, item["V"], item["G"], item["handle"], item["S"], item["reason"].numpy().astype(np.int8)))
+        teams = (item["triples"].numpy(), item["triple_reason"].numpy()) if "triples" in item else None
+        reason = item["reason"].numpy().astype(np.int8)
+        out.append(training_scenario(item["index"], image, item["V"], item["G"], item["handle"], item["S"], reason, teams))
     return out
 
 
-def training_scenario(index: int, image, V, G, handle, S, reason: np.ndarray | None = None) -> TrainingScenario:
-    """The scenario with its canonical inputs computed."""
+def training_scenario(index: int, image, V, G, handle, S, reason: np.ndarray | None = None, teams=None) -> TrainingScenario:
+    """The scenario with its canonical inputs computed; `teams`: (triples (n, 3), their
+    reason codes (n,)) of a three-robot scenario."""
     vf, gf, order = prepare(V, G, handle)
     order = order.numpy()
-    canonical = Canonical(vf, gf, np.asarray(S, dtype=bool)[order][:, order], np.asarray(handle)[order])
+    tuples = None
+    if teams is not None:
+        position = np.argsort(order)  # file index -> canonical index
+        triples, codes = teams
+        tuples = partners(np.sort(position[np.asarray(triples)], axis=1), np.isin(codes, [Reason.OK.code, Reason.OK_SWING.code]), len(order))
+    canonical = Canonical(vf, gf, np.asarray(S, dtype=bool)[order][:, order], np.asarray(handle)[order], tuples)
     return TrainingScenario(index, image, V, G, handle, S, canonical, reason)

@@ -5,7 +5,9 @@ Batching. A batch is up to `batch_size` centres of one scenario, so the map, V a
 encoded once per batch and every centre shares them; scenario order and the centres of
 each scenario are shuffled every epoch. Only centres with a feasible partner enter
 batches (the others contribute zero to the objective, loss.py). A frozen backbone's
-features are computed once per scenario and cached.
+features are computed once per scenario and cached. A three-robot dataset (its scenarios
+carry labelled triples) trains the same networks with the N-robot objective over tuples
+(team_loss.py) instead, its centres those with a feasible triple.
 
 Reproducibility. Initialisation draws from torch's generator seeded with `seed`; every
 later random choice (orders, negatives) comes from numpy generators derived from
@@ -38,6 +40,7 @@ from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_cont
 from cograsp_ms.ce.metrics import scenario_metrics
 from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.ce.pretrain import check_encoder
+from cograsp_ms.ce.team_loss import sample_team_contexts, team_context_size, tuple_scores
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import file_sha256, provenance
 from cograsp_ms.writing import write_json_atomic, write_text_atomic
@@ -135,7 +138,7 @@ class _Run:
         order = rng.permutation(len(scenarios)) if rng is not None else range(len(scenarios))
         batches = []
         for k in order:
-            centres = np.flatnonzero(scenarios[k].canonical.S.any(1))
+            centres = np.flatnonzero(has_partner(scenarios[k].canonical))
             if rng is not None:
                 rng.shuffle(centres)
             size = self.config.batch_size
@@ -144,7 +147,11 @@ class _Run:
 
     def _loss(self, scenario: TrainingScenario, centres: np.ndarray, rng: np.random.Generator) -> torch.Tensor:
         p, c = scenario.canonical, self.config
-        index, positive, lengths = sample_contexts(p.S, p.handle, centres, context_size(p.S, c.alpha), rng)
+        if p.teams is None:
+            index, positive, lengths = sample_contexts(p.S, p.handle, centres, context_size(p.S, c.alpha), rng)
+        else:
+            batch = sample_team_contexts(*p.teams, centres, team_context_size(p.teams[0], c.alpha), rng)
+            index, lengths = batch.index, batch.lengths
         features = self._map_features(scenario)
         if c.context_set == "all":
             e_centre, e_context = self.model.embeddings(features, p.vf, p.gf, torch.arange(p.gf.shape[1])[None])
@@ -152,6 +159,8 @@ class _Run:
         else:
             e_centre, e_context = self.model.embeddings(features, p.vf, p.gf, index, lengths)
         e_centre = e_centre[torch.from_numpy(centres)]
+        if p.teams is not None:
+            return negative_sampling_loss(tuple_scores(e_centre, e_context, batch.tuples), batch.positive, batch.count, c.tau)
         return negative_sampling_loss((e_context * e_centre[:, None]).sum(-1), positive, lengths, c.tau)
 
     def _epoch(self, epoch: int, progress) -> float:
@@ -183,10 +192,10 @@ class _Run:
     def run(self, progress) -> dict:
         start = time.perf_counter()
         for name, scenarios in (("training", self.train_set), ("validation", self.val_set)):
-            if not any(s.canonical.S.any() for s in scenarios):
+            if not any(has_partner(s.canonical).any() for s in scenarios):
                 purpose = "learn" if name == "training" else "select the checkpoint"
                 data = self.info.get("data", "the data")
-                raise InputError(f"{data}: the {name} split has no scenario with a feasible pair: nothing to {purpose} from")
+                raise InputError(f"{data}: the {name} split has no scenario with a feasible pair (or triple): nothing to {purpose} from")
         self.out.mkdir(parents=True, exist_ok=True)
         for epoch in range(len(self.history), self.config.epochs):
             began = time.perf_counter()
@@ -258,7 +267,10 @@ class _Run:
             raise InputError("the validation loss was never finite: no checkpoint to keep (lower the learning rate?)")
         best = read_checkpoint(self.out / "model.pt")
         self.model.load_state_dict(best["model"])
-        validation, _ = scenario_metrics(self.model.eval(), self.val_set)
+        if any(s.canonical.teams is not None for s in self.val_set):
+            validation = {"threshold": None, "teams": "evaluate triples with `cograsp evaluate-teams --model`"}
+        else:
+            validation, _ = scenario_metrics(self.model.eval(), self.val_set)
         self._save_model(threshold=validation["threshold"], metrics={"validation": validation})
         self._write_logs(final={"validation": validation})
         return {
@@ -269,6 +281,12 @@ class _Run:
             "validation": validation,
             "out": str(self.out),
         }
+
+
+def has_partner(p) -> np.ndarray:
+    """(m,) bool: the centres the objective trains, those with a feasible partner (or, in a
+    three-robot scenario, a feasible triple)."""
+    return p.S.any(1) if p.teams is None else np.array([bool(d) for d in p.teams[0]], dtype=bool)
 
 
 class EpochBars:

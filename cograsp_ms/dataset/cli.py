@@ -8,6 +8,9 @@ import os
 from cograsp_ms.cli_args import add_ray_argument, bounded_int, positive_int, seed
 from cograsp_ms.progress import terminal_progress, tqdm_bar
 
+TEAM_LABELS = 20000
+"""Triples `generate --robots 3` labels per scenario at most: every one of a 53-candidate
+scenario (14.7k), a uniform sample of the 150k of a 98-candidate one."""
 MAP_SIZE_MAX = 2048
 """Largest map image `generate` renders (12 MB of RGB per scenario; the CE model reads 224)."""
 
@@ -24,6 +27,15 @@ def add_parsers(sub, add_output) -> None:
         "--map-size", type=bounded_int(MAP_SIZE_MAX, "a map size"), default=224, help="side of the map image in pixels (default 224)"
     )
     generate.add_argument("--overwrite", action="store_true", help="replace a file or unfinished run of other settings at --out")
+    generate.add_argument(
+        "--robots", type=int, choices=(2, 3), default=2, help="3: also label each scenario's triples of candidates (a three-robot dataset)"
+    )
+    generate.add_argument(
+        "--team-labels",
+        type=positive_int,
+        default=TEAM_LABELS,
+        help=f"with --robots 3: triples labelled per scenario at most, a uniform sample where there are more (default {TEAM_LABELS})",
+    )
     generate.set_defaults(handler=_generate)
 
     merge = sub.add_parser("merge-datasets", help="one dataset file from several made with the same settings (e.g. train + procedural)")
@@ -62,6 +74,7 @@ def _generate(args) -> dict:
         seed=args.seed,
         map_size=args.map_size,
         overwrite=args.overwrite,
+        teams=args.team_labels if args.robots == 3 else None,
     )
     with terminal_progress(args.json, lambda: tqdm_bar(f"generate {split.name}")) as bar:
         summary = generate(split, args.out, options, progress=bar)

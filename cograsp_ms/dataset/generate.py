@@ -37,6 +37,9 @@ class GenerateOptions:
     map_size: int = 224
     overwrite: bool = False
     config: PlannerConfig = FAST
+    teams: int | None = None
+    """A three-robot dataset: every scenario's triples labelled too, at most this many
+    (a uniform sample beyond); None: pairs only."""
 
 
 def identity(split: Split, options: GenerateOptions, count: int) -> dict:
@@ -51,6 +54,7 @@ def identity(split: Split, options: GenerateOptions, count: int) -> dict:
         "map_size": options.map_size,
         "planner_config": asdict(options.config),
         "package_version": __version__,
+        **({} if options.teams is None else {"robots": 3, "team_labels": options.teams}),
     }
     return json.loads(json.dumps(ident))  # as it reads back from run.json and the file (tuples become lists)
 
@@ -104,7 +108,7 @@ def _run(jobs: dict, journal: store.Journal, options: GenerateOptions, progress)
     halves: dict[int, dict] = {}
     peaks: dict[int, int] = {}
     try:
-        for index, kind, payload in backend.results(jobs, options.config, options.map_size, options.seed):
+        for index, kind, payload in backend.results(jobs, options.config, options.map_size, options.seed, options.teams):
             if kind == "label":
                 peaks[payload["worker"]] = max(peaks.get(payload["worker"], 0), payload["peak_rss_bytes"])
             half = halves.setdefault(index, {})
@@ -122,7 +126,7 @@ def _run(jobs: dict, journal: store.Journal, options: GenerateOptions, progress)
 
 def _record(entry, labels: dict, image: np.ndarray, render_seconds: float) -> tuple[dict, dict]:
     scenario = entry.load()
-    record = {**{k: labels[k] for k in store.ARRAYS if k != "map"}, "map": image}
+    record = {**{k: labels[k] for k in (*store.ARRAYS, *store.TEAM_ARRAYS) if k != "map" and k in labels}, "map": image}
     attrs = {
         "key": entry.key(),
         "scene": scenario.scene.name,
@@ -139,6 +143,7 @@ def _record(entry, labels: dict, image: np.ndarray, render_seconds: float) -> tu
         "candidate_seconds": labels["candidate_seconds"],
         "label_seconds": labels["label_seconds"],
         "render_seconds": render_seconds,
+        **({"team_label_seconds": labels["team_label_seconds"]} if "triples" in labels else {}),
     }
     return record, attrs
 

@@ -16,6 +16,7 @@ from __future__ import annotations
 import os
 import resource
 import time
+import zlib
 
 import numpy as np
 
@@ -44,15 +45,24 @@ def model_inputs(scenario, candidates) -> tuple[np.ndarray, np.ndarray, np.ndarr
     return to_map_frame(scenario, outline).astype(np.float32), G.astype(np.float32), world[:, 5].astype(np.int64)
 
 
-def label_record(entry: SplitScenario, config: PlannerConfig) -> dict:
-    """Candidates, the object outline and every pair's label and reason code (no simulator)."""
+def label_record(entry: SplitScenario, config: PlannerConfig, teams: int | None = None, seed: int = 0) -> dict:
+    """Candidates, the object outline and every pair's label and reason code (no simulator);
+    with `teams` (a three-robot dataset), also the triples' (every triple on three different
+    handles, or a uniform sample of `teams` of them where there are more; the draw seeded by
+    `seed` and the scenario's key)."""
     start = time.perf_counter()
     scenario = entry.load()
     candidates = grasp_candidates(scenario)
     candidate_seconds = time.perf_counter() - start
-    labels = FeasibilityOracle(scenario, config, candidates=candidates).label_all()
+    oracle = FeasibilityOracle(scenario, config, candidates=candidates)
+    labels = oracle.label_all()
     V, G, handle = model_inputs(scenario, candidates)
+    extra = {}
+    if teams is not None:
+        team = oracle.label_triples(teams, [seed, zlib.crc32(entry.key().encode())])
+        extra = {"triples": team.triples, "triple_reason": team.codes, "team_label_seconds": team.seconds}
     return {
+        **extra,
         "V": V,
         "G": G,
         "handle": handle.astype(np.int16),

@@ -38,10 +38,10 @@ class ProcessPool:
     def close(self) -> None:
         pass
 
-    def results(self, jobs: dict, config, map_size: int, seed: int):
+    def results(self, jobs: dict, config, map_size: int, seed: int, teams: int | None = None):
         labels = worker_pool.start(self.workers)
         maps = worker_pool.start(1, initializer=_start_renderer, initargs=(map_size,))
-        pending = {labels.submit(label_record, entry, config): (i, "label") for i, entry in jobs.items()}
+        pending = {labels.submit(label_record, entry, config, teams, seed): (i, "label") for i, entry in jobs.items()}
         pending.update({maps.submit(_render, entry, seed): (i, "map") for i, entry in jobs.items()})
         for (index, kind), payload in worker_pool.as_finished(pending, [labels, maps]):
             yield index, kind, payload
@@ -67,11 +67,11 @@ class RayCluster:
     def close(self) -> None:
         self.session.close()
 
-    def results(self, jobs: dict, config, map_size: int, seed: int):
+    def results(self, jobs: dict, config, map_size: int, seed: int, teams: int | None = None):
         ray = self.session.ray
         label = self.session.task(label_record)
         actor = ray.remote(num_cpus=0, max_restarts=TASK_RETRIES, max_task_retries=TASK_RETRIES)(_RenderActor).remote(map_size)
-        pending = {label.remote(entry, config): (i, "label") for i, entry in jobs.items()}
+        pending = {label.remote(entry, config, teams, seed): (i, "label") for i, entry in jobs.items()}
         pending.update({actor.render.remote(entry, seed): (i, "map") for i, entry in jobs.items()})
         try:
             for (index, kind), payload in finished(ray, pending, cancellable=lambda key: key[1] == "label"):

@@ -31,6 +31,9 @@ ARRAYS = ("map", "V", "G", "handle", "candidates_world", "S", "reason")
 which is G in world coordinates)."""
 HASHED = ("map", "G", "handle", "S", "reason")
 COMPRESSED = ("map", "S", "reason")
+TEAM_ARRAYS = ("triples", "triple_reason")
+"""A three-robot dataset's per-scenario datasets beside those: the labelled triples (n, 3)
+and their reason codes (n,); hashed after the others, so a pair dataset's hash is as before."""
 
 
 def content_sha256(records) -> str:
@@ -41,8 +44,13 @@ def content_sha256(records) -> str:
     return digest.hexdigest()
 
 
+def _stored(record: dict) -> tuple[str, ...]:
+    """The arrays of a record: ARRAYS, and TEAM_ARRAYS where it has them."""
+    return ARRAYS + (TEAM_ARRAYS if TEAM_ARRAYS[0] in record else ())
+
+
 def _update(digest, record: dict) -> None:
-    for name in HASHED:
+    for name in HASHED + (TEAM_ARRAYS if TEAM_ARRAYS[0] in record else ()):
         array = np.ascontiguousarray(record[name])
         digest.update(f"{name}{array.dtype.str}{array.shape}".encode())
         digest.update(array.tobytes())
@@ -66,11 +74,11 @@ class Journal:
         path = self.folder / f"{index:06d}.npz"
         with atomic_output(path) as tmp:
             with open(tmp, "wb") as fh:
-                np.savez(fh, **{k: record[k] for k in ARRAYS}, attrs=np.array(json.dumps(attrs)))
+                np.savez(fh, **{k: record[k] for k in _stored(record)}, attrs=np.array(json.dumps(attrs)))
 
     def load(self, index: int) -> tuple[dict, dict]:
         with np.load(self.folder / f"{index:06d}.npz") as data:
-            record = {k: data[k] for k in ARRAYS}
+            record = {k: data[k] for k in ARRAYS + TEAM_ARRAYS if k in data}
             return record, json.loads(str(data["attrs"]))
 
     def remove(self) -> None:
@@ -87,8 +95,8 @@ def assemble(journal: Journal, count: int, file_attrs: dict) -> str:
                 record, attrs = journal.load(i)
                 _update(digest, record)
                 g = group.create_group(f"{i:06d}")
-                for name in ARRAYS:
-                    options = dict(compression="gzip", compression_opts=4, shuffle=True) if name in COMPRESSED else {}
+                for name in _stored(record):
+                    options = dict(compression="gzip", compression_opts=4, shuffle=True) if name in COMPRESSED + TEAM_ARRAYS else {}
                     g.create_dataset(name, data=record[name], track_times=False, **options)
                 for key, value in attrs.items():
                     g.attrs[key] = value

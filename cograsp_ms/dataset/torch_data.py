@@ -3,7 +3,8 @@
 The HDF5 file is opened lazily in each process (h5py handles do not survive a fork),
 and items are returned as tensors in the model frame (record.py): the map as float
 (3, H, W) in [0, 1], V (n, 2), G (m, 6), the handle ids (m,), S (m, m) and the reason
-codes (m, m). Scenarios have different m, so batching is the model's collate's concern.
+codes (m, m); in a three-robot dataset also the labelled triples (n, 3) and their reason
+codes (n,). Scenarios have different m, so batching is the model's collate's concern.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import h5py
 import numpy as np
 import torch
 from torch.utils.data import Dataset
+
+from cograsp_ms.dataset.store import TEAM_ARRAYS
 
 
 class ScenarioDataset(Dataset):
@@ -32,7 +35,9 @@ class ScenarioDataset(Dataset):
             self._file = h5py.File(self.path, "r")
         g = self._file["scenarios"][self.names[self.indices[item]]]
         image = torch.from_numpy(g["map"][()]).permute(2, 0, 1).float() / 255.0
+        teams = {k: torch.from_numpy(g[k][()].astype(np.int64)) for k in TEAM_ARRAYS if k in g}
         return {
+            **teams,
             "index": self.indices[item],
             "map": image,
             "V": torch.from_numpy(g["V"][()]),

@@ -60,6 +60,7 @@ def add_parsers(sub, add_output) -> None:
     t.add_argument("--seed", type=seed, default=0, help="seed of the random order (per scenario)")
     t.add_argument("--physics", action="store_true", help="also execute each policy's triples in full physics until one carries the object")
     add_output(t, "--out", folder=True, default=None, help="folder for episodes.jsonl and summary.json (default: outputs/evaluate-teams/SPLIT)")
+    add_output(t, "--labels", folder=True, default=None, help="folder the triple labels are kept in and reused from (default: OUT/labels)")
     t.set_defaults(handler=_evaluate_teams)
 
 
@@ -119,12 +120,13 @@ def _evaluate_teams(args) -> dict:
     load_policy("ce", args.model)  # a bad checkpoint fails here, before any work
     settings = TeamSettings(model=str(args.model or BUNDLED_MODEL), ks=tuple(sorted(set(args.k))), seed=args.seed, physics=args.physics)
     with terminal_progress(args.json, lambda: tqdm_bar(f"evaluate-teams {split.name}")) as bar:
-        summary = evaluate_teams(split, out, settings, args.limit, None if bar is None else (lambda done: bar.update(done - bar.n)))
+        summary = evaluate_teams(split, out, settings, args.limit, None if bar is None else (lambda done: bar.update(done - bar.n)), args.labels)
     write_json_atomic(Path(out) / "summary.json", summary)
     if not args.json:
-        for policy in ("ce", "random"):
+        for policy in ("ce", "ce_screened", "random"):
             kinds = ["top"] + (["success@"] if args.physics else [])
-            print(f"{policy:>7}: " + "  ".join(f"{kind}{k} {format_rate(summary[policy][f'{kind}{k}'])}" for kind in kinds for k in settings.ks))
-        print("random's exact expectation: " + "  ".join(f"top{k} {100 * v:.1f} %" for k, v in zip(settings.ks, summary["random_expected"].values())))
+            print(f"{policy:>11}: " + "  ".join(f"{kind}{k} {format_rate(summary[policy][f'{kind}{k}'])}" for kind in kinds for k in settings.ks))
+        for name, over in (("random_expected", "all"), ("random_screened_expected", "screened")):
+            print(f"random's exact expectation over {over} triples: " + "  ".join(f"{k} {100 * v:.1f} %" for k, v in summary[name].items()))
         print(f"{summary['with_feasible_triple']} of {summary['scenarios']} scenarios with a feasible triple; {out}")
     return {**summary, "out": out}

@@ -5,19 +5,26 @@ triple on three different handles labelled by the planner (FeasibilityOracle.lab
 exhaustive, so the random baseline is exact). Each policy orders the triples:
 - `ce`: the checkpoint's ranking (team_ranking.py: the paper's N-robot affinity, from the
   same networks that score pairs);
+- `ce_screened`: the same less the triples the planner's screens rule out without a
+  search (reasons.SCREENS: a shared handle, bases that overlap, grasps that cannot hold
+  the object, a candidate that cannot carry it alone), as `ce_screened` does for pairs;
 - `random`: a uniform order, seeded per scenario.
 Offline top-k: a feasible triple among the policy's first k (for random, its exact
-expectation 1 - C(n - f, k) / C(n, k) as well). With `physics`, success@k as the pair
+expectation 1 - C(n - f, k) / C(n, k) as well, over all triples and over the screened ones). With `physics`, success@k as the pair
 protocol counts it: the policy's triples are tried in order, an infeasible one a failed
 attempt, a feasible one executed in full physics, until one carries the object or max(k)
 attempts are spent. Scenarios without a feasible triple count for neither.
 
 Episodes stream to OUT/episodes.jsonl (evaluation/episodes.py), one per (scenario, policy):
-a rerun of the same command skips the ones on file.
+a rerun of the same command skips the ones on file. A scenario's triple labels (minutes
+of planning) are kept in LABELS/NNNNNN.npz (default OUT/labels), so evaluating another
+checkpoint on the same split with the same LABELS plans nothing again; a file is reused
+only for the same scenario, spec files and planner configuration.
 """
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -26,10 +33,12 @@ import numpy as np
 
 from cograsp_ms.ce.metrics import random_hit_probability
 from cograsp_ms.evaluation.episodes import EpisodeStore
-from cograsp_ms.provenance import file_sha256, provenance
+from cograsp_ms.provenance import file_sha256, provenance, scenario_info
+from cograsp_ms.reasons import SCREENS
 from cograsp_ms.stats import rate
+from cograsp_ms.writing import atomic_output
 
-POLICIES = ("ce", "random")
+POLICIES = ("ce", "ce_screened", "random")
 EPISODES = "episodes.jsonl"
 
 
@@ -50,37 +59,80 @@ class TeamSettings:
         }
 
 
-def policy_orders(model, image: np.ndarray, scenario, candidates, triples: np.ndarray, k: int, seed) -> dict[str, list[tuple[int, ...]]]:
+def policy_orders(model, image: np.ndarray, scenario, oracle, triples: np.ndarray, k: int, seed) -> dict[str, list[tuple[int, ...]]]:
     """Each policy's first k triples (sorted indices) of the labelled `triples`."""
     import torch
 
     from cograsp_ms.ce.team_ranking import ranked_triples
     from cograsp_ms.dataset.record import model_inputs
 
-    V, G, handle = model_inputs(scenario, candidates)
+    V, G, handle = model_inputs(scenario, oracle.candidates)
     image = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1)
     with torch.inference_mode():
         A = model.affinity(image, torch.from_numpy(V), torch.from_numpy(G), torch.from_numpy(handle))
     rng = np.random.default_rng(seed)
     shuffled = triples[rng.permutation(len(triples))[:k]]
-    return {"ce": ranked_triples(A.numpy(), k), "random": [tuple(int(v) for v in t) for t in shuffled]}
+    return {
+        "ce": ranked_triples(A.numpy(), k),
+        "ce_screened": _screened(A.numpy(), oracle.planner, k),
+        "random": [tuple(int(v) for v in t) for t in shuffled],
+    }
 
 
-def evaluate_scenario(entry, index: int, model, renderer, settings: TeamSettings) -> list[dict]:
+def _screened(A: np.ndarray, planner, k: int) -> list[tuple[int, ...]]:
+    """The first k of the CE's triples that pass the planner's screens: ever longer prefixes
+    of the ranking, each screened (a screen costs microseconds, the ranking milliseconds)."""
+    from cograsp_ms.ce.team_ranking import ranked_triples
+
+    depth = 8 * k
+    while True:
+        ranked = ranked_triples(A, depth)
+        passing = [t for t in ranked if planner.screen(*t) is None]
+        if len(passing) >= k or len(ranked) < depth:
+            return passing[:k]
+        depth *= 4
+
+
+def labelled_triples(oracle, path: Path) -> tuple[np.ndarray, np.ndarray, float]:
+    """(triples, reason codes, seconds it took) of every triple of the oracle's scenario,
+    from `path` where it holds this scenario's under this planner, else planned and kept there."""
+    stamp = json.dumps({"scenario": scenario_info(oracle.scenario), "planner": oracle.planner.provenance["planner_config"]}, sort_keys=True)
+    if path.exists():
+        with np.load(path) as kept:
+            if str(kept["stamp"]) == stamp:
+                return kept["triples"], kept["codes"], float(kept["seconds"])
+    labels = oracle.label_triples()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with atomic_output(path) as tmp:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, triples=labels.triples, codes=labels.codes, seconds=labels.seconds, stamp=np.array(stamp))
+    return labels.triples, labels.codes, labels.seconds
+
+
+def evaluate_scenario(entry, index: int, model, renderer, settings: TeamSettings, labels_dir: Path) -> list[dict]:
     """The episodes of one split scenario, one per policy."""
     from cograsp_ms.execution import execute_plan
-    from cograsp_ms.oracle import FeasibilityOracle
+    from cograsp_ms.oracle import FeasibilityOracle, TeamLabels
 
-    start = time.perf_counter()
     scenario = entry.load()
     oracle = FeasibilityOracle(scenario)
-    labels = oracle.label_triples()
-    label_seconds = time.perf_counter() - start
+    triples, codes, label_seconds = labelled_triples(oracle, labels_dir / f"{index:06d}.npz")
+    labels = TeamLabels(oracle.candidates, triples, codes, label_seconds)
     feasible = {tuple(int(v) for v in t) for t in labels.triples[labels.feasible]}
     n, f, k_max = len(labels.triples), len(feasible), max(settings.ks)
+    screened = int(np.sum(~np.isin(labels.codes, [r.code for r in SCREENS])))
     image = renderer.render(entry)[0]
-    orders = policy_orders(model, image, scenario, oracle.candidates, labels.triples, k_max, [settings.seed, index])
-    common = dict(index=index, scenario=entry.key(), candidates=len(oracle.candidates), triples=n, feasible_triples=f, label_seconds=label_seconds)
+    orders = policy_orders(model, image, scenario, oracle, labels.triples, k_max, [settings.seed, index])
+    common = dict(
+        index=index,
+        scenario=entry.key(),
+        candidates=len(oracle.candidates),
+        triples=n,
+        feasible_triples=f,
+        screened_triples=screened,
+        reasons=labels.reasons(),
+        label_seconds=label_seconds,
+    )
     episodes = []
     for policy in POLICIES:
         tried = orders[policy]
@@ -91,6 +143,7 @@ def evaluate_scenario(entry, index: int, model, renderer, settings: TeamSettings
             tried=[list(t) for t in tried],
             offline={str(k): any(hits[:k]) for k in settings.ks},
             random_expected={str(k): random_hit_probability(n, f, k) for k in settings.ks},
+            random_screened_expected={str(k): random_hit_probability(screened, f, k) for k in settings.ks},
         )
         if settings.physics:
             episode["attempts"] = _attempts(scenario, oracle, tried, execute_plan)
@@ -114,8 +167,9 @@ def _attempts(scenario, oracle, tried, execute_plan) -> list[dict]:
     return attempts
 
 
-def evaluate_teams(split, out: str | Path, settings: TeamSettings, limit: int | None = None, progress=None) -> dict:
-    """Every scenario of `split` (the first `limit`), resumed from OUT/episodes.jsonl."""
+def evaluate_teams(split, out: str | Path, settings: TeamSettings, limit: int | None = None, progress=None, labels: str | Path | None = None) -> dict:
+    """Every scenario of `split` (the first `limit`), resumed from OUT/episodes.jsonl;
+    triple labels kept in `labels` (default OUT/labels)."""
     from cograsp_ms.ce.checkpoint import load_model
     from cograsp_ms.dataset.record import MapRenderer
 
@@ -127,7 +181,7 @@ def evaluate_teams(split, out: str | Path, settings: TeamSettings, limit: int | 
         for index, entry in enumerate(split.scenarios[:limit]):
             if all((index, p) in store.done for p in POLICIES):
                 continue
-            for episode in evaluate_scenario(entry, index, model, renderer, settings):
+            for episode in evaluate_scenario(entry, index, model, renderer, settings, Path(labels or Path(out) / "labels")):
                 store.append(episode)
             if progress is not None:
                 progress(index + 1)
@@ -148,7 +202,8 @@ def summarise(episodes: list[dict], ks, seconds: float) -> dict:
             entry.update({f"success@{k}": rate(sum(_succeeded_within(e["attempts"], k) for e in mine), len(mine)) for k in ks})
         out[policy] = entry
     random = [e for e in counted if e["policy"] == "random"]
-    out["random_expected"] = {f"top{k}": float(np.mean([e["random_expected"][str(k)] for e in random])) if random else None for k in ks}
+    for name in ("random_expected", "random_screened_expected"):
+        out[name] = {f"top{k}": float(np.mean([e[name][str(k)] for e in random])) if random else None for k in ks}
     out["feasible_fraction"] = float(np.mean([e["feasible_triples"] / e["triples"] for e in counted])) if counted else None
     return out
 
