@@ -8,7 +8,10 @@ checkpoint. Prints one JSON object: median and p90 of the whole call, and its pa
 encoding alone, ranking A alone; the rest is the embedding networks), the whole call
 with only the best 5 pairs returned, the process's CPU time beside the wall time, and the
 load average, since other processes on the machine slow every wall-clock number down.
+It also times the best 5 triples of the same A (team_ranking.py, for three robots) beside
+enumerating every triple, the cost that ranking avoids.
 Run: .venv/bin/python benchmarks/rank_speed.py [--m 450] [--repeats 30] [--model PATH] [--map-size N]
+     .venv/bin/python benchmarks/rank_speed.py --m 150   (issue 25's triple-ranking size)
 """
 
 import argparse
@@ -23,6 +26,7 @@ from cograsp_ms.ce.checkpoint import load_model
 from cograsp_ms.ce.config import CEConfig
 from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.ce.ranking import rank, ranked_pairs
+from cograsp_ms.ce.team_ranking import every_triple, ranked_triples
 from cograsp_ms.provenance import provenance
 
 TARGET_SECONDS = 0.050
@@ -75,6 +79,8 @@ def main():
         encode, encode_cpu = timed(lambda: model.map_features(image), args.repeats)
         A = model.affinity(image, V, G, handle).numpy()
     ordering, ordering_cpu = timed(lambda: ranked_pairs(A), args.repeats)
+    triples, triples_cpu = timed(lambda: ranked_triples(A, 5), args.repeats)
+    enumeration, _ = timed(lambda: every_triple(A), max(args.repeats // 10, 1))
     median = lambda x: float(np.median(x))  # noqa: E731
     print(
         json.dumps(
@@ -91,6 +97,9 @@ def main():
                 "map_encoding_cpu_seconds_median": median(encode_cpu),
                 "ranking_seconds_median": median(ordering),
                 "ranking_cpu_seconds_median": median(ordering_cpu),
+                "triples_top5_seconds_median": median(triples),
+                "triples_top5_cpu_seconds_median": median(triples_cpu),
+                "triples_enumeration_seconds_median": median(enumeration),
                 "target_seconds": TARGET_SECONDS,
                 "meets_target": bool(median(whole) <= TARGET_SECONDS),
                 "load_average_1min": os.getloadavg()[0],

@@ -11,6 +11,21 @@ import torch
 import cograsp_ms  # noqa: F401  (registers the agent and tasks)
 from cograsp_ms.reasons import Reason
 
+TINY = dict(
+    embed_dim=8,
+    element_hidden=8,
+    element_dim=8,
+    set_hidden=8,
+    map_dim=8,
+    candidate_dim=8,
+    context_hidden=8,
+    head_hidden=16,
+    head_layers=1,
+    map_size=32,
+    threads=1,
+)
+"""A CE configuration small enough to train in seconds (the toy sets of the CE tests)."""
+
 
 def make_empty(**kwargs):
     kwargs.setdefault("sim_backend", "cpu")

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 import torch
 import torchvision
+from conftest import TINY
 
 from cograsp_ms.ce.checkpoint import CheckpointError, load_model, read_checkpoint
 from cograsp_ms.ce.config import CEConfig, ConfigError
@@ -22,19 +23,6 @@ from cograsp_ms.ce.ranking import rank, ranked_pairs
 from cograsp_ms.ce.train import fit, train
 from cograsp_ms.reasons import Reason
 
-TINY = dict(
-    embed_dim=8,
-    element_hidden=8,
-    element_dim=8,
-    set_hidden=8,
-    map_dim=8,
-    candidate_dim=8,
-    context_hidden=8,
-    head_hidden=16,
-    head_layers=1,
-    map_size=32,
-    threads=1,
-)
 SHA = "0" * 64
 
 

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import torch
+from conftest import TINY
 
 from cograsp_ms.ce.loss import negative_sampling_loss
 from cograsp_ms.ce.metrics import random_hit_probability
@@ -134,3 +135,43 @@ def _reasons(split, triples) -> list[str]:
 
     oracle = FeasibilityOracle(split.scenarios[0].load())
     return [str(oracle.planner.screen(*t) or "passes") for t in triples]
+
+
+def toy_team(seed: int, m: int = 12):
+    """Separable: a square object with a handle per corner, candidates facing away from it,
+    and exactly one feasible triple, the three candidates (on three handles) whose base yaw is 0."""
+    from cograsp_ms.ce.data import training_scenario
+    from cograsp_ms.oracle import eligible_triples
+    from cograsp_ms.reasons import Reason
+
+    rng = np.random.default_rng(seed)
+    corners = rng.uniform(-0.5, 0.5, 2) + 0.1 * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+    handle = np.arange(m) % 4
+    yaw = rng.uniform(0.6 * np.pi, 1.4 * np.pi, m)
+    first = 4 * int(rng.integers(m // 4))
+    team = (first, first + 1, first + 2)
+    yaw[list(team)] = 0.0
+    base = corners[handle] - 0.12 * np.stack([np.cos(yaw), np.sin(yaw)], 1)
+    G = np.concatenate([base, corners[handle], np.cos(yaw)[:, None], np.sin(yaw)[:, None]], 1)
+    triples = eligible_triples(handle)
+    codes = np.where([tuple(t) == team for t in triples.tolist()], Reason.OK.code, Reason.NO_PATH.code).astype(np.int8)
+    image = torch.rand(3, 32, 32, generator=torch.Generator().manual_seed(seed))
+    V, G = torch.tensor(corners, dtype=torch.float32), torch.tensor(G, dtype=torch.float32)
+    S = torch.zeros(m, m, dtype=torch.bool)
+    return training_scenario(seed, image, V, G, torch.from_numpy(handle), S, teams=(triples, codes)), team
+
+
+def test_the_team_objective_trains_the_networks_to_rank_the_feasible_triple_first(tmp_path):
+    from cograsp_ms.ce.checkpoint import load_model
+    from cograsp_ms.ce.config import CEConfig
+    from cograsp_ms.ce.train import fit
+
+    config = CEConfig(**TINY, epochs=6, lr=1e-2)
+    fit([toy_team(s)[0] for s in range(16)], [toy_team(s)[0] for s in range(100, 104)], tmp_path, config, "0" * 64)
+    rows = [line.split(",") for line in (tmp_path / "metrics.csv").read_text().splitlines()[1:]]
+    assert float(rows[-1][1]) < 0.2 * float(rows[0][1])
+    model, checkpoint = load_model(tmp_path / "model.pt")
+    assert checkpoint["threshold"] is None
+    held_out = [toy_team(s) for s in range(200, 220)]
+    first = [ranked_triples(model.affinity(s.map, s.V, s.G, s.handle).numpy(), 1)[0] for s, _ in held_out]
+    assert np.mean([f == team for f, (_, team) in zip(first, held_out)]) >= 0.9
