@@ -18,6 +18,7 @@ from cograsp_ms.evaluation.episodes import read_episodes
 from cograsp_ms.evaluation.teams import TeamSettings, evaluate_teams
 from cograsp_ms.paths import ASSET_DIR
 from cograsp_ms.policies.pair_policies import BUNDLED_MODEL
+from cograsp_ms.reasons import Reason
 
 
 def affinity(m: int, handles: int, seed: int, ties: bool) -> np.ndarray:
@@ -175,3 +176,33 @@ def test_the_team_objective_trains_the_networks_to_rank_the_feasible_triple_firs
     held_out = [toy_team(s) for s in range(200, 220)]
     first = [ranked_triples(model.affinity(s.map, s.V, s.G, s.handle).numpy(), 1)[0] for s, _ in held_out]
     assert np.mean([f == team for f, (_, team) in zip(first, held_out)]) >= 0.9
+
+
+def test_a_three_robot_dataset_holds_each_scenarios_labelled_triples(team_split, tmp_path):
+    """generate --robots 3: the triples (a uniform sample where there are more than asked
+    for) and their reasons beside the pair arrays, hashed, and read back as the team
+    objective's context tuples."""
+    import h5py
+
+    from cograsp_ms.ce.data import load_scenarios
+    from cograsp_ms.dataset import store
+    from cograsp_ms.dataset.generate import GenerateOptions, generate
+    from cograsp_ms.oracle import FeasibilityOracle, eligible_triples
+
+    split, _ = team_split
+    summary = generate(split, tmp_path / "teams.h5", GenerateOptions(workers=1, teams=20))
+    with h5py.File(tmp_path / "teams.h5", "r") as f:
+        assert json.loads(f.attrs["planner_config"]) and f.attrs["robots"] == 3 and f.attrs["team_labels"] == 20
+        group = f["scenarios/000000"]
+        triples, codes = group["triples"][()], group["triple_reason"][()]
+        group_arrays = {name: group[name][()] for name in store.ARRAYS}
+    oracle = FeasibilityOracle(split.scenarios[0].load())
+    every = {tuple(t) for t in eligible_triples(np.array([c.handle for c in oracle.candidates])).tolist()}
+    assert len(every) > 20 and len(triples) == 20 and {tuple(t) for t in triples.tolist()} <= every
+    assert [Reason.from_code(c) for c in codes] == [oracle.plan(*t)[1] for t in triples.tolist()]
+    record = {name: group_arrays[name] for name in store.ARRAYS}
+    assert store.content_sha256([{**record, "triples": triples, "triple_reason": codes}]) == summary["content_sha256"]
+    assert store.content_sha256([record]) != summary["content_sha256"]  # the triples are hashed, after the pair arrays
+    (scenario,) = load_scenarios(tmp_path / "teams.h5", [0])
+    dc, bad = scenario.canonical.teams
+    assert sum(map(len, dc)) == 3 * int(np.isin(codes, [Reason.OK.code]).sum()) and sum(map(len, bad)) == 3 * 20 - sum(map(len, dc))
