@@ -187,6 +187,7 @@ def test_a_three_robot_dataset_holds_each_scenarios_labelled_triples(team_split,
     from cograsp_ms.ce.data import load_scenarios
     from cograsp_ms.dataset import store
     from cograsp_ms.dataset.generate import GenerateOptions, generate
+    from cograsp_ms.dataset.info import describe
     from cograsp_ms.oracle import FeasibilityOracle, eligible_triples
 
     split, _ = team_split
@@ -203,6 +204,8 @@ def test_a_three_robot_dataset_holds_each_scenarios_labelled_triples(team_split,
     record = {name: group_arrays[name] for name in store.ARRAYS}
     assert store.content_sha256([{**record, "triples": triples, "triple_reason": codes}]) == summary["content_sha256"]
     assert store.content_sha256([record]) != summary["content_sha256"]  # the triples are hashed, after the pair arrays
+    info = describe(tmp_path / "teams.h5", verify=True)
+    assert info["triples"] == 20 and info["feasible_triples"] == int(np.isin(codes, [Reason.OK.code]).sum())
     (scenario,) = load_scenarios(tmp_path / "teams.h5", [0])
     dc, bad = scenario.canonical.teams
     assert sum(map(len, dc)) == 3 * int(np.isin(codes, [Reason.OK.code]).sum()) and sum(map(len, bad)) == 3 * 20 - sum(map(len, dc))

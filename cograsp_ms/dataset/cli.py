@@ -105,4 +105,11 @@ def _dataset_info(args) -> dict:
         )
         for reason, count in sorted(summary["reasons"].items(), key=lambda kv: -kv[1]):
             print(f"  {reason:24s} {count}")
+        if "triples" in summary:
+            print(
+                f"labelled triples: {summary['triples']}, {summary['feasible_triple_fraction']:.1%} feasible, "
+                f"{summary['scenarios_without_feasible_triple']} scenarios without a feasible triple"
+            )
+            for reason, count in sorted(summary["triple_reasons"].items(), key=lambda kv: -kv[1]):
+                print(f"  {reason:24s} {count}")
     return summary

@@ -17,7 +17,8 @@ from cograsp_ms.specs import SpecError
 def describe(path: str | Path, verify: bool = False) -> dict:
     """Counts, the m distribution, feasibility and the reasons histogram of a dataset, and
     how many physically distinct scenarios it holds (twins of a symmetric object count
-    once; None when an object spec is not on this machine)."""
+    once; None when an object spec is not on this machine); for a three-robot dataset also
+    its labelled triples and their reasons."""
     path = Path(path)
     if verify:
         store.verify(path)
@@ -25,6 +26,7 @@ def describe(path: str | Path, verify: bool = False) -> dict:
     names = json.loads(attrs["reason_names"])
     histogram = np.zeros(len(names), dtype=np.int64)
     ms, feasible, pairs, empty = [], 0, 0, 0
+    triples, triple_histogram, without_triple = 0, np.zeros(len(names), dtype=np.int64), 0
     try:
         with h5py.File(path, "r") as f:
             groups = [f["scenarios"][key] for key in f["scenarios"]] if "scenarios" in f else None
@@ -40,6 +42,11 @@ def describe(path: str | Path, verify: bool = False) -> dict:
                 feasible += int(S.sum())
                 pairs += m * (m - 1)
                 empty += int(not S.any())
+                if "triple_reason" in g:
+                    codes = g["triple_reason"][()].astype(np.int64)
+                    triples += len(codes)
+                    triple_histogram += np.bincount(codes, minlength=len(names))
+                    without_triple += int(not np.isin(codes, [names.index("ok"), names.index("ok_swing")]).any())
     except (OSError, KeyError) as err:
         raise SpecError(f"{path}: damaged dataset ({type(err).__name__}: {' '.join(str(err).split())[:160]}); check it with --verify") from None
     ms = np.array(ms) if ms else np.zeros(1, dtype=int)
@@ -61,6 +68,18 @@ def describe(path: str | Path, verify: bool = False) -> dict:
         "scenarios_without_feasible_pair": empty,
         "reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n},
         "verified": verify,
+        **(_teams(triples, triple_histogram, without_triple, names) if triples else {}),
+    }
+
+
+def _teams(triples: int, histogram: np.ndarray, without: int, names: list[str]) -> dict:
+    feasible = int(histogram[names.index("ok")] + histogram[names.index("ok_swing")])
+    return {
+        "triples": triples,
+        "feasible_triples": feasible,
+        "feasible_triple_fraction": feasible / triples,
+        "scenarios_without_feasible_triple": without,
+        "triple_reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n},
     }
 
 

@@ -165,7 +165,7 @@ def verify(path: Path) -> str:
 
 def _read_group(path: Path, group, name: str) -> dict:
     try:
-        return {k: group[name][k][()] for k in HASHED}
+        return {k: group[name][k][()] for k in HASHED + tuple(k for k in TEAM_ARRAYS if k in group[name])}
     except (KeyError, OSError, ValueError) as err:
         raise SpecError(f"{path}: damaged dataset: scenario group {name} cannot be read ({type(err).__name__})") from None
 
