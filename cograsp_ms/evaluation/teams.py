@@ -19,7 +19,7 @@ Episodes stream to OUT/episodes.jsonl (evaluation/episodes.py), one per (scenari
 a rerun of the same command skips the ones on file. A scenario's triple labels (minutes
 of planning) are kept in LABELS/NNNNNN.npz (default OUT/labels), so evaluating another
 checkpoint on the same split with the same LABELS plans nothing again; a file is reused
-only for the same scenario, spec files and planner configuration.
+only for the same scenario, spec files, planner configuration and code (version and commit).
 """
 
 from __future__ import annotations
@@ -96,7 +96,9 @@ def _screened(A: np.ndarray, planner, k: int) -> list[tuple[int, ...]]:
 def labelled_triples(oracle, path: Path) -> tuple[np.ndarray, np.ndarray, float]:
     """(triples, reason codes, seconds it took) of every triple of the oracle's scenario,
     from `path` where it holds this scenario's under this planner, else planned and kept there."""
-    stamp = json.dumps({"scenario": scenario_info(oracle.scenario), "planner": oracle.planner.provenance["planner_config"]}, sort_keys=True)
+    made = oracle.planner.provenance
+    code = {k: made.get(k) for k in ("version", "git_commit")}
+    stamp = json.dumps({"scenario": scenario_info(oracle.scenario), "planner": made["planner_config"], "code": code}, sort_keys=True)
     if path.exists():
         with np.load(path) as kept:
             if str(kept["stamp"]) == stamp:
