@@ -209,3 +209,24 @@ def test_a_three_robot_dataset_holds_each_scenarios_labelled_triples(team_split,
     (scenario,) = load_scenarios(tmp_path / "teams.h5", [0])
     dc, bad = scenario.canonical.teams
     assert sum(map(len, dc)) == 3 * int(np.isin(codes, [Reason.OK.code]).sum()) and sum(map(len, bad)) == 3 * 20 - sum(map(len, dc))
+
+
+def test_an_exported_map_encoder_gives_the_checkpoints_features_and_names_what_it_saw(tmp_path):
+    """export-encoder: the frozen ResNet18 of a CE checkpoint, for a three-robot run; its
+    record names the seen split's scenarios, so a run holding one out refuses it."""
+    from cograsp_ms.ce.checkpoint import load_model
+    from cograsp_ms.ce.config import CEConfig
+    from cograsp_ms.ce.networks import CEModel
+    from cograsp_ms.ce.pretrain import check_encoder, export_encoder
+    from cograsp_ms.dataset.identity import split_identities
+    from cograsp_ms.errors import InputError
+
+    seen = load_split("smoke")
+    export_encoder(BUNDLED_MODEL, tmp_path / "encoder.pt", seen)
+    bundled, _ = load_model(BUNDLED_MODEL)
+    fresh = CEModel(CEConfig(map_encoder_weights=str(tmp_path / "encoder.pt"))).eval()
+    image = torch.rand(3, 224, 224, generator=torch.Generator().manual_seed(0))
+    assert torch.allclose(fresh.map_features(image), bundled.eval().map_features(image), atol=1e-3)
+    check_encoder(tmp_path / "encoder.pt", split_identities(load_split("teams")), "twin-free")  # never saw a hall
+    with pytest.raises(InputError, match="pretrained on maps this run holds out"):
+        check_encoder(tmp_path / "encoder.pt", split_identities(seen)[:1], "twin-free")

@@ -1,5 +1,5 @@
 """The CE model's subcommands of `cograsp`: `train`, `pretrain-map`, `evaluate-model`,
-`held-out` and `export-model`
+`held-out`, `export-model` and `export-encoder`
 (parsers and handlers; cograsp_ms/cli.py adds them beside the others)."""
 
 from __future__ import annotations
@@ -64,6 +64,14 @@ def add_parsers(sub, add_output) -> None:
     export.add_argument("--model", required=True, help="model.pt written by `cograsp train`")
     add_output(export, "--out", required=True, help="checkpoint to write (e.g. assets/models/ce_train.pt)")
     export.set_defaults(handler=_export)
+
+    encoder = sub.add_parser("export-encoder", help="a CE checkpoint's frozen map encoder as --map-encoder-weights for another run")
+    encoder.add_argument("--model", required=True, help="CE checkpoint with a frozen map encoder (e.g. assets/models/ce_twin-free.pt)")
+    encoder.add_argument(
+        "--seen-split", required=True, help="the split whose scenarios the encoder may have seen (recorded, so no run holding one out can use it)"
+    )
+    add_output(encoder, "--out", required=True, help="ResNet18 state dict to write (its record beside it, OUT.json)")
+    encoder.set_defaults(handler=_export_encoder)
 
 
 TRAIN_FLAGS = ("epochs", "seed", "split_seed", "split_fractions", "protocol", "map_encoder", "map_encoder_weights", "threads")
@@ -232,6 +240,16 @@ def _export(args) -> dict:
     summary = export_half(args.model, args.out)
     if not args.json:
         print(f"wrote {summary['out']} ({summary['bytes'] / 1e6:.1f} MB)")
+    return summary
+
+
+def _export_encoder(args) -> dict:
+    from cograsp_ms.ce.pretrain import export_encoder
+    from cograsp_ms.dataset.splits import load_split
+
+    summary = export_encoder(args.model, args.out, load_split(args.seen_split))
+    if not args.json:
+        print(f"wrote {summary['out']} (seen: the {summary['seen_scenarios']} scenarios of split {summary['seen_split']})")
     return summary
 
 

@@ -30,7 +30,7 @@ from cograsp_ms.ce.config import PretrainConfig
 from cograsp_ms.ce.data import dataset_sha256, split_indices
 from cograsp_ms.ce.networks import normalised_map
 from cograsp_ms.ce.protocols import forbidden_in_training
-from cograsp_ms.dataset.identity import Identity
+from cograsp_ms.dataset.identity import Identity, split_identities
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import provenance
 from cograsp_ms.scenario import Scenario
@@ -127,6 +127,29 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
             "provenance": provenance(),
         },
     )
+    return summary
+
+
+def export_encoder(model_path: str | Path, out_path: str | Path, seen_split) -> dict:
+    """The frozen ResNet18 of a CE checkpoint as encoder weights for another run
+    (`--map-encoder-weights`: e.g. a three-robot model on the two-robot model's map
+    features), with a record naming every scenario of `seen_split` as seen: a superset of
+    the maps the encoder and the checkpoint learned from, so `check_encoder` refuses it for
+    a run that holds out any of them."""
+    from cograsp_ms.ce.checkpoint import load_model
+
+    model, checkpoint = load_model(model_path)
+    if not model.frozen:
+        raise InputError(f"{model_path}: its map encoder was trained end to end (map_encoder scratch); only a frozen one can be exported")
+    layout = torchvision.models.resnet18(weights=None).state_dict()
+    weights = {k: torch.zeros_like(v) for k, v in layout.items()}  # the fc layer, which the CE model drops, stays zero
+    weights.update({k.removeprefix("backbone."): v.float() for k, v in model.state_dict().items() if k.startswith("backbone.")})
+    out_path = Path(out_path)
+    with atomic_output(out_path) as tmp:
+        torch.save(weights, tmp)
+    summary = {"out": str(out_path), "from": str(model_path), "seen_split": seen_split.name, "seen_scenarios": len(seen_split.scenarios)}
+    record = {**summary, "seen_split_sha256": seen_split.sha256, "trained_on": [i.to_list() for i in split_identities(seen_split)]}
+    write_json_atomic(sidecar(out_path), {**record, "checkpoint_data_sha256": checkpoint.get("data_sha256"), "provenance": provenance()})
     return summary
 
 
