@@ -125,8 +125,8 @@ def test_evaluate_teams_ranks_labelled_triples_and_resumes(team_split, tmp_path)
     again = evaluate_teams(split, tmp_path, settings)  # everything on file: nothing recomputed
     assert read_episodes(tmp_path / "episodes.jsonl")[1] == episodes
     assert {k: v for k, v in again.items() if k != "seconds"} == {k: v for k, v in summary.items() if k != "seconds"}
-    other = tmp_path / "other_seed"  # the labels are reused from the first run's folder, not planned again
-    rerun = evaluate_teams(split, other, TeamSettings(model=str(BUNDLED_MODEL), ks=(1, 3), seed=1), labels=tmp_path / "labels")
+    other = tmp_path / "other_seed"  # the labels are reused from the first run's folder, not planned again; on two processes
+    rerun = evaluate_teams(split, other, TeamSettings(model=str(BUNDLED_MODEL), ks=(1, 3), seed=1), labels=tmp_path / "labels", workers=2)
     _, redone, _ = read_episodes(other / "episodes.jsonl")
     assert [e["label_seconds"] for e in redone] == [e["label_seconds"] for e in episodes] and rerun["random_expected"] == summary["random_expected"]
 

@@ -59,6 +59,10 @@ def add_parsers(sub, add_output) -> None:
     t.add_argument("--limit", type=positive_int, default=None, help="only the first N scenarios of the split")
     t.add_argument("--seed", type=seed, default=0, help="seed of the random order (per scenario)")
     t.add_argument("--physics", action="store_true", help="also execute each policy's triples in full physics until one carries the object")
+    t.add_argument(
+        "--workers", type=positive_int, default=None, help="scenarios evaluated in parallel processes (default 1; with --ray alone: the core count)"
+    )
+    add_ray_argument(t)
     add_output(t, "--out", folder=True, default=None, help="folder for episodes.jsonl and summary.json (default: outputs/evaluate-teams/SPLIT)")
     add_output(t, "--labels", folder=True, default=None, help="folder the triple labels are kept in and reused from (default: OUT/labels)")
     t.set_defaults(handler=_evaluate_teams)
@@ -112,6 +116,7 @@ def _evaluate_teams(args) -> dict:
     from cograsp_ms.dataset.splits import load_split
     from cograsp_ms.evaluation.teams import TeamSettings, evaluate_teams
     from cograsp_ms.policies.pair_policies import BUNDLED_MODEL, load_policy
+    from cograsp_ms.ray_jobs import address_of
     from cograsp_ms.writing import check_output, write_json_atomic
 
     split = load_split(args.split)
@@ -119,8 +124,11 @@ def _evaluate_teams(args) -> dict:
     check_output(out, "--out", folder=True)
     load_policy("ce", args.model)  # a bad checkpoint fails here, before any work
     settings = TeamSettings(model=str(args.model or BUNDLED_MODEL), ks=tuple(sorted(set(args.k))), seed=args.seed, physics=args.physics)
+    ray_address = address_of(args.ray)
+    workers = args.workers or ((os.cpu_count() or 1) if args.ray == "local" else 1)
     with terminal_progress(args.json, lambda: tqdm_bar(f"evaluate-teams {split.name}")) as bar:
-        summary = evaluate_teams(split, out, settings, args.limit, None if bar is None else (lambda done: bar.update(done - bar.n)), args.labels)
+        progress = None if bar is None else (lambda done: bar.update(done - bar.n))
+        summary = evaluate_teams(split, out, settings, args.limit, progress, args.labels, workers, args.ray is not None, ray_address)
     write_json_atomic(Path(out) / "summary.json", summary)
     if not args.json:
         for policy in ("ce", "ce_screened", "random"):

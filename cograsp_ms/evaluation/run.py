@@ -147,7 +147,8 @@ def evaluate(
     if progress is not None:
         progress.reset(total=len(entries))
         progress.update(len(entries) - len(jobs))
-    for episodes in _results(split, jobs, settings, workers, use_ray, ray_address):
+    tasks = {i: (i, split.scenarios[i], settings, specs) for i, specs in jobs.items()}
+    for episodes in run_jobs(evaluate_scenario, tasks, workers, use_ray, ray_address):
         for episode in episodes:
             store.append(episode)
         if progress is not None:
@@ -162,21 +163,21 @@ def policy_name(spec: str) -> str:
     return load_policy(spec).name if ":" in spec else spec
 
 
-def _results(split, jobs: dict, settings, workers: int, use_ray: bool, ray_address: str | None):
-    """Episode lists as scenarios finish: in this process, on `workers` fresh processes, or
-    as Ray tasks."""
+def run_jobs(function, tasks: dict, workers: int, use_ray: bool = False, ray_address: str | None = None):
+    """`function(*args)` of every task {key: args} as they finish: in this process, on
+    `workers` fresh processes, or as Ray tasks (a local instance of `workers` CPUs, or the
+    cluster at `ray_address`). The evaluations' one way of spreading scenarios."""
     if use_ray:
         from cograsp_ms import ray_jobs
 
-        tasks = {i: (i, split.scenarios[i], settings, specs) for i, specs in jobs.items()}
-        for _, episodes in ray_jobs.results(evaluate_scenario, tasks, workers, ray_address):
-            yield episodes
+        for _, result in ray_jobs.results(function, tasks, workers, ray_address):
+            yield result
         return
     if workers == 1:
-        for i, specs in jobs.items():
-            yield evaluate_scenario(i, split.scenarios[i], settings, specs)
+        for args in tasks.values():
+            yield function(*args)
         return
     pool = worker_pool.start(workers)
-    pending = {pool.submit(evaluate_scenario, i, split.scenarios[i], settings, specs): i for i, specs in jobs.items()}
-    for _, episodes in worker_pool.as_finished(pending, [pool]):
-        yield episodes
+    pending = {pool.submit(function, *args): key for key, args in tasks.items()}
+    for _, result in worker_pool.as_finished(pending, [pool]):
+        yield result

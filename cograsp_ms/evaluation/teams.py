@@ -15,8 +15,10 @@ protocol counts it: the policy's triples are tried in order, an infeasible one a
 attempt, a feasible one executed in full physics, until one carries the object or max(k)
 attempts are spent. Scenarios without a feasible triple count for neither.
 
-Episodes stream to OUT/episodes.jsonl (evaluation/episodes.py), one per (scenario, policy):
-a rerun of the same command skips the ones on file. A scenario's triple labels (minutes
+Scenarios run in this process, on `workers` processes or as Ray tasks (run.run_jobs, as
+`cograsp evaluate` spreads them). Episodes stream to OUT/episodes.jsonl
+(evaluation/episodes.py), one per (scenario, policy): a rerun of the same command skips the
+ones on file. A scenario's triple labels (minutes
 of planning) are kept in LABELS/NNNNNN.npz (default OUT/labels), so evaluating another
 checkpoint on the same split with the same LABELS plans nothing again; a file is reused
 only for the same scenario, spec files, planner configuration and code (version and commit).
@@ -27,12 +29,14 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import asdict, dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
 
 from cograsp_ms.ce.metrics import random_hit_probability
 from cograsp_ms.evaluation.episodes import EpisodeStore
+from cograsp_ms.evaluation.run import run_jobs
 from cograsp_ms.provenance import file_sha256, provenance, scenario_info
 from cograsp_ms.reasons import SCREENS
 from cograsp_ms.stats import rate
@@ -111,10 +115,26 @@ def labelled_triples(oracle, path: Path) -> tuple[np.ndarray, np.ndarray, float]
     return labels.triples, labels.codes, labels.seconds
 
 
-def evaluate_scenario(entry, index: int, model, renderer, settings: TeamSettings, labels_dir: Path) -> list[dict]:
-    """The episodes of one split scenario, one per policy."""
+_renderer = None
+
+
+@lru_cache(maxsize=2)
+def _model(path: str):
+    from cograsp_ms.ce.checkpoint import load_model
+
+    return load_model(path)[0]
+
+
+def evaluate_scenario(index: int, entry, settings: TeamSettings, labels_dir: Path) -> list[dict]:
+    """The episodes of one split scenario, one per policy (any worker runs it: the model
+    and the map renderer are loaded once per process)."""
+    global _renderer
+    from cograsp_ms.dataset.record import MapRenderer
     from cograsp_ms.execution import execute_plan
     from cograsp_ms.oracle import FeasibilityOracle, TeamLabels
+
+    _renderer = _renderer or MapRenderer()
+    model = _model(settings.model)
 
     scenario = entry.load()
     oracle = FeasibilityOracle(scenario)
@@ -123,7 +143,7 @@ def evaluate_scenario(entry, index: int, model, renderer, settings: TeamSettings
     feasible = {tuple(int(v) for v in t) for t in labels.triples[labels.feasible]}
     n, f, k_max = len(labels.triples), len(feasible), max(settings.ks)
     screened = int(np.sum(~np.isin(labels.codes, [r.code for r in SCREENS])))
-    image = renderer.render(entry)[0]
+    image = _renderer.render(entry)[0]
     orders = policy_orders(model, image, scenario, oracle, labels.triples, k_max, [settings.seed, index])
     common = dict(
         index=index,
@@ -169,27 +189,33 @@ def _attempts(scenario, oracle, tried, execute_plan) -> list[dict]:
     return attempts
 
 
-def evaluate_teams(split, out: str | Path, settings: TeamSettings, limit: int | None = None, progress=None, labels: str | Path | None = None) -> dict:
+def evaluate_teams(
+    split,
+    out: str | Path,
+    settings: TeamSettings,
+    limit: int | None = None,
+    progress=None,
+    labels: str | Path | None = None,
+    workers: int = 1,
+    use_ray: bool = False,
+    ray_address: str | None = None,
+) -> dict:
     """Every scenario of `split` (the first `limit`), resumed from OUT/episodes.jsonl;
-    triple labels kept in `labels` (default OUT/labels)."""
-    from cograsp_ms.ce.checkpoint import load_model
-    from cograsp_ms.dataset.record import MapRenderer
-
-    model = load_model(settings.model)[0]
+    triple labels kept in `labels` (default OUT/labels); `progress(done)` as scenarios end."""
     store = EpisodeStore(Path(out) / EPISODES, settings.comparable(split), provenance(settings=asdict(settings)))
-    renderer = MapRenderer()
+    labels_dir = Path(labels or Path(out) / "labels").resolve()
     start = time.perf_counter()
-    try:
-        for index, entry in enumerate(split.scenarios[:limit]):
-            if all((index, p) in store.done for p in POLICIES):
-                continue
-            for episode in evaluate_scenario(entry, index, model, renderer, settings, Path(labels or Path(out) / "labels")):
-                store.append(episode)
-            if progress is not None:
-                progress(index + 1)
-    finally:
-        renderer.close()
-    return summarise(store.episodes, settings.ks, time.perf_counter() - start)
+    entries = list(enumerate(split.scenarios[:limit]))
+    tasks = {i: (i, entry, settings, labels_dir) for i, entry in entries if not all((i, p) in store.done for p in POLICIES)}
+    done = len(entries) - len(tasks)
+    for episodes in run_jobs(evaluate_scenario, tasks, workers, use_ray, ray_address):
+        for episode in episodes:
+            store.append(episode)
+        done += 1
+        if progress is not None:
+            progress(done)
+    wanted = {i for i, _ in entries}
+    return summarise([e for e in store.episodes if e["index"] in wanted], settings.ks, time.perf_counter() - start)
 
 
 def summarise(episodes: list[dict], ks, seconds: float) -> dict:
