@@ -160,7 +160,7 @@ def _plan(args) -> dict:
     plan, reason = oracle.plan(*ids)
     if plan is None:
         if not args.json:
-            print(f"{_team_name(ids)} is infeasible: {reason}")
+            print(f"{_team_name(ids)} is infeasible: {reason}{_team_hint(scenario, ids)}")
         return {"feasible": False, "reason": reason, "duration_s": None, "segments": 0, "min_clearance_m": None, "swings": False}
     check = plan.verify(scenario)
     reason = reason if check.ok else check.reason  # the planner's ok / ok_swing, as `label` counts it
@@ -201,8 +201,14 @@ def _execute(args) -> dict:
     oracle = FeasibilityOracle(scenario, candidates=candidates)
     result, video = execute_team(scenario, ids, video_dir=args.video, oracle=oracle, video_size=args.video_size, video_fps=args.video_fps)
     if not args.json:
-        print(_execution_line(ids, result, video))
+        print(_execution_line(ids, result, video) + (_team_hint(scenario, ids) if result.plan_reason is not None else ""))
     return {**result.to_json(), "video": video}
+
+
+def _team_hint(scenario, ids) -> str:
+    """Where the object needs more robots than were given, say so (its every pair fails the statics)."""
+    needed = scenario.obj.robots_needed
+    return f" ({scenario.obj.name}, {scenario.obj.mass:g} kg, needs {needed} robots: give --triple)" if len(ids) < needed else ""
 
 
 def _execution_line(ids, result, video) -> str:

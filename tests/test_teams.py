@@ -93,6 +93,11 @@ def test_cograsp_plan_writes_a_triple_trajectory_an_independent_check_passes(tra
     assert check_trajectory_file(trajectory, ASSET_DIR / "scenes" / "hall.json", ASSET_DIR / "objects" / "heavy_tray.json") == []
 
 
+def test_a_pair_of_an_object_that_needs_three_robots_is_told_so(capsys):
+    assert cli.main(["plan", "--scene", "hall", "--object", "heavy_beam", "--pair", "1", "50"]) == 0
+    assert capsys.readouterr().out.strip() == "pair (1, 50) is infeasible: grasps_cannot_hold (heavy_beam, 1.4 kg, needs 3 robots: give --triple)"
+
+
 @pytest.mark.slow
 def test_three_robots_carry_the_tray_no_pair_can_hold(tray):
     """Three friction grasps lift the 1.3 kg tray, carry it through the hall's opening and
