@@ -14,7 +14,7 @@ import numpy as np
 
 from cograsp_ms.candidates import Candidate, grasp_candidates
 from cograsp_ms.planning.planner import FAST, Plan, PlannerConfig, TransportPlanner
-from cograsp_ms.reasons import Reason
+from cograsp_ms.reasons import FEASIBLE_CODES, Reason
 from cograsp_ms.scenario import Scenario
 
 
@@ -50,7 +50,7 @@ class TeamLabels:
     @property
     def feasible(self) -> np.ndarray:
         """(n,) bool."""
-        return np.isin(self.codes, [Reason.OK.code, Reason.OK_SWING.code])
+        return np.isin(self.codes, FEASIBLE_CODES)
 
     def reasons(self) -> dict[str, int]:
         values, counts = np.unique(self.codes, return_counts=True)

@@ -61,6 +61,9 @@ class Reason(str, Enum):
 _MEMBERS = list(Reason)
 _CODES = {member: i for i, member in enumerate(_MEMBERS)}
 
+FEASIBLE_CODES = tuple(member.code for member in Reason if member.feasible)
+"""The codes of the labels that count as feasible (ok, ok_swing), for arrays of codes."""
+
 SCREENS = (Reason.SAME_HANDLE, Reason.BASES_OVERLAP, Reason.GRASPS_CANNOT_HOLD, Reason.SINGLE_ROBOT_BLOCKED)
 """The planner's screens, run before any search of the pair (TransportPlanner.screen): a
 pair labelled with one of them is what the `ce_screened` policy never tries."""

@@ -20,7 +20,7 @@ from cograsp_ms.ce.team_loss import partners
 from cograsp_ms.dataset.identity import dataset_identities
 from cograsp_ms.dataset.store import verify
 from cograsp_ms.dataset.torch_data import ScenarioDataset
-from cograsp_ms.reasons import Reason
+from cograsp_ms.reasons import FEASIBLE_CODES
 
 SPLITS = ("train", "val", "test", "all")
 
@@ -92,6 +92,6 @@ def training_scenario(index: int, image, V, G, handle, S, reason: np.ndarray | N
     if teams is not None:
         position = np.argsort(order)  # file index -> canonical index
         triples, codes = teams
-        tuples = partners(np.sort(position[np.asarray(triples)], axis=1), np.isin(codes, [Reason.OK.code, Reason.OK_SWING.code]), len(order))
+        tuples = partners(np.sort(position[np.asarray(triples)], axis=1), np.isin(codes, FEASIBLE_CODES), len(order))
     canonical = Canonical(vf, gf, np.asarray(S, dtype=bool)[order][:, order], np.asarray(handle)[order], tuples)
     return TrainingScenario(index, image, V, G, handle, S, canonical, reason)

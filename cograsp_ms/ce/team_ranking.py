@@ -62,7 +62,7 @@ def _completed(P: np.ndarray, a: int, b: int) -> np.ndarray:
 
 def every_triple(A) -> tuple[np.ndarray, np.ndarray]:
     """((n, 3) triples a < b < c on three different handles, (n,) scores): the enumeration
-    `ranked_triples` avoids, for the random baseline's counts and for tests."""
+    `ranked_triples` avoids (its tests and benchmarks/rank_speed.py compare the two)."""
     P = triple_scores(A)
     m = len(P)
     a, b, c = (x.ravel() for x in np.meshgrid(*[np.arange(m)] * 3, indexing="ij"))

@@ -44,13 +44,18 @@ def content_sha256(records) -> str:
     return digest.hexdigest()
 
 
+def _teams(record) -> tuple[str, ...]:
+    """TEAM_ARRAYS where a record (or an HDF5 group, or an npz) has them, else none."""
+    return TEAM_ARRAYS if TEAM_ARRAYS[0] in record else ()
+
+
 def _stored(record: dict) -> tuple[str, ...]:
     """The arrays of a record: ARRAYS, and TEAM_ARRAYS where it has them."""
-    return ARRAYS + (TEAM_ARRAYS if TEAM_ARRAYS[0] in record else ())
+    return ARRAYS + _teams(record)
 
 
 def _update(digest, record: dict) -> None:
-    for name in HASHED + (TEAM_ARRAYS if TEAM_ARRAYS[0] in record else ()):
+    for name in HASHED + _teams(record):
         array = np.ascontiguousarray(record[name])
         digest.update(f"{name}{array.dtype.str}{array.shape}".encode())
         digest.update(array.tobytes())
@@ -78,7 +83,7 @@ class Journal:
 
     def load(self, index: int) -> tuple[dict, dict]:
         with np.load(self.folder / f"{index:06d}.npz") as data:
-            record = {k: data[k] for k in ARRAYS + TEAM_ARRAYS if k in data}
+            record = {k: data[k] for k in ARRAYS + _teams(data)}
             return record, json.loads(str(data["attrs"]))
 
     def remove(self) -> None:
@@ -165,7 +170,7 @@ def verify(path: Path) -> str:
 
 def _read_group(path: Path, group, name: str) -> dict:
     try:
-        return {k: group[name][k][()] for k in HASHED + tuple(k for k in TEAM_ARRAYS if k in group[name])}
+        return {k: group[name][k][()] for k in HASHED + _teams(group[name])}
     except (KeyError, OSError, ValueError) as err:
         raise SpecError(f"{path}: damaged dataset: scenario group {name} cannot be read ({type(err).__name__})") from None
 

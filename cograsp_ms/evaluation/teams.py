@@ -63,14 +63,15 @@ class TeamSettings:
         }
 
 
-def policy_orders(model, image: np.ndarray, scenario, oracle, triples: np.ndarray, k: int, seed) -> dict[str, list[tuple[int, ...]]]:
-    """Each policy's first k triples (sorted indices) of the labelled `triples`."""
+def policy_orders(model, image: np.ndarray, oracle, triples: np.ndarray, k: int, seed) -> dict[str, list[tuple[int, ...]]]:
+    """Each policy's first k triples (sorted indices) of the labelled `triples` of the
+    oracle's scenario."""
     import torch
 
     from cograsp_ms.ce.team_ranking import ranked_triples
     from cograsp_ms.dataset.record import model_inputs
 
-    V, G, handle = model_inputs(scenario, oracle.candidates)
+    V, G, handle = model_inputs(oracle.scenario, oracle.candidates)
     image = torch.from_numpy(np.ascontiguousarray(image)).permute(2, 0, 1)
     with torch.inference_mode():
         A = model.affinity(image, torch.from_numpy(V), torch.from_numpy(G), torch.from_numpy(handle))
@@ -97,22 +98,25 @@ def _screened(A: np.ndarray, planner, k: int) -> list[tuple[int, ...]]:
         depth *= 4
 
 
-def labelled_triples(oracle, path: Path) -> tuple[np.ndarray, np.ndarray, float]:
-    """(triples, reason codes, seconds it took) of every triple of the oracle's scenario,
-    from `path` where it holds this scenario's under this planner, else planned and kept there."""
+def labelled_triples(oracle, path: Path):
+    """The TeamLabels of every triple of the oracle's scenario (`seconds`: what planning them
+    took), from `path` where it holds this scenario's under this planner, else planned and
+    kept there."""
+    from cograsp_ms.oracle import TeamLabels
+
     made = oracle.planner.provenance
     code = {k: made.get(k) for k in ("version", "git_commit")}
     stamp = json.dumps({"scenario": scenario_info(oracle.scenario), "planner": made["planner_config"], "code": code}, sort_keys=True)
     if path.exists():
         with np.load(path) as kept:
             if str(kept["stamp"]) == stamp:
-                return kept["triples"], kept["codes"], float(kept["seconds"])
+                return TeamLabels(oracle.candidates, kept["triples"], kept["codes"], float(kept["seconds"]))
     labels = oracle.label_triples()
     path.parent.mkdir(parents=True, exist_ok=True)
     with atomic_output(path) as tmp:
         with open(tmp, "wb") as fh:
             np.savez(fh, triples=labels.triples, codes=labels.codes, seconds=labels.seconds, stamp=np.array(stamp))
-    return labels.triples, labels.codes, labels.seconds
+    return labels
 
 
 _renderer = None
@@ -131,20 +135,18 @@ def evaluate_scenario(index: int, entry, settings: TeamSettings, labels_dir: Pat
     global _renderer
     from cograsp_ms.dataset.record import MapRenderer
     from cograsp_ms.execution import execute_plan
-    from cograsp_ms.oracle import FeasibilityOracle, TeamLabels
+    from cograsp_ms.oracle import FeasibilityOracle
 
     _renderer = _renderer or MapRenderer()
     model = _model(settings.model)
 
-    scenario = entry.load()
-    oracle = FeasibilityOracle(scenario)
-    triples, codes, label_seconds = labelled_triples(oracle, labels_dir / f"{index:06d}.npz")
-    labels = TeamLabels(oracle.candidates, triples, codes, label_seconds)
+    oracle = FeasibilityOracle(entry.load())
+    labels = labelled_triples(oracle, labels_dir / f"{index:06d}.npz")
     feasible = {tuple(int(v) for v in t) for t in labels.triples[labels.feasible]}
     n, f, k_max = len(labels.triples), len(feasible), max(settings.ks)
     screened = int(np.sum(~np.isin(labels.codes, [r.code for r in SCREENS])))
     image = _renderer.render(entry)[0]
-    orders = policy_orders(model, image, scenario, oracle, labels.triples, k_max, [settings.seed, index])
+    orders = policy_orders(model, image, oracle, labels.triples, k_max, [settings.seed, index])
     common = dict(
         index=index,
         scenario=entry.key(),
@@ -153,7 +155,7 @@ def evaluate_scenario(index: int, entry, settings: TeamSettings, labels_dir: Pat
         feasible_triples=f,
         screened_triples=screened,
         reasons=labels.reasons(),
-        label_seconds=label_seconds,
+        label_seconds=labels.seconds,
     )
     episodes = []
     for policy in POLICIES:
@@ -168,12 +170,12 @@ def evaluate_scenario(index: int, entry, settings: TeamSettings, labels_dir: Pat
             random_screened_expected={str(k): random_hit_probability(screened, f, k) for k in settings.ks},
         )
         if settings.physics:
-            episode["attempts"] = _attempts(scenario, oracle, tried, execute_plan)
+            episode["attempts"] = _attempts(oracle, tried, execute_plan)
         episodes.append(episode)
     return episodes
 
 
-def _attempts(scenario, oracle, tried, execute_plan) -> list[dict]:
+def _attempts(oracle, tried, execute_plan) -> list[dict]:
     """The triples tried in order until one carries the object: planner verdict, and for a
     plan its execution's reason."""
     attempts = []
@@ -181,7 +183,7 @@ def _attempts(scenario, oracle, tried, execute_plan) -> list[dict]:
         plan, reason = oracle.plan(*ids)
         attempt = {"triple": list(ids), "plan": str(reason)}
         if plan is not None:
-            result, _ = execute_plan(scenario, tuple(oracle.candidates[k] for k in ids), plan)
+            result, _ = execute_plan(oracle.scenario, tuple(oracle.candidates[k] for k in ids), plan)
             attempt.update(success=result.success, reason=str(result.reason), max_slip_m=result.max_slip_m)
         attempts.append(attempt)
         if attempt.get("success"):

@@ -406,7 +406,7 @@ class TransportPlanner:
         A swinging search floods the union of each robot's modes first (a cell free in any
         mode, swings free and any pair of modes allowed): every swinging path is a path
         there, so no path there proves none, over a ninth of the states (in tight scenes
-        most swinging pairs end here). `stacks` as for `_flood` (rigid searches only)."""
+        most swinging pairs end here). `stacks` as for `_flood`."""
         if flexible and not self._flood(a, b, True, _RIGID, cell, coarse, (self._union(a, coarse), self._union(b, coarse))):
             return False
         return self._flood(a, b, flexible, allowed, cell, coarse, stacks)
@@ -502,8 +502,8 @@ class TransportPlanner:
 
     @cached_property
     def _overlaps(self) -> np.ndarray:
-        """(m, m) bool: the candidates whose base footprints at the grasp intersect (a
-        team's screen asks for three of its entries, m^3 times)."""
+        """(m, m) bool: the candidates whose base footprints at the grasp intersect (every
+        screen reads it: m^2 pairs, m^3 teams)."""
         feet = np.array(self._footprints, dtype=object)
         a, b = shapely.STRtree(feet).query(feet, predicate="intersects")
         out = np.zeros((len(feet), len(feet)), dtype=bool)
@@ -540,9 +540,7 @@ class TransportPlanner:
         handles = [self.candidates[k].handle for k in ids]
         if len(set(handles)) < len(ids):
             return Reason.SAME_HANDLE
-        if len(ids) == 2 and self._footprints[ids[0]].intersects(self._footprints[ids[1]]):
-            return Reason.BASES_OVERLAP
-        if len(ids) > 2 and any(self._overlaps[a, b] for a, b in itertools.combinations(ids, 2)):
+        if any(self._overlaps[a, b] for a, b in itertools.combinations(ids, 2)):
             return Reason.BASES_OVERLAP
         if not (self._holds[handles[0], handles[1]] if len(ids) == 2 else self._team_holds(tuple(sorted(handles)))):
             return Reason.GRASPS_CANNOT_HOLD
@@ -594,11 +592,11 @@ class TransportPlanner:
         cell = self._start_cell(ids)
         if cell is None:
             return None, Reason.NO_PATH
-        team = None if len(ids) == 2 else [(None, self._others(ids, False, coarse)) for coarse in (True, False)]
-        for coarse in (True, False):
-            if not self._reaches(i, j, flexible, allowed, cell, coarse, None if team is None else team[not coarse]):
+        for coarse in (True, False):  # the 2x pooling first; the loop ends with the lattice's own stack
+            stack_b = self._others(ids, flexible, coarse)
+            if not self._reaches(i, j, flexible, allowed, cell, coarse, (None, stack_b)):
                 return None, Reason.NO_PATH
-        free, stack_a, stack_b = self.space.object_free, self._stack(i, flexible), self._others(ids, flexible)
+        free, stack_a = self.space.object_free, self._stack(i, flexible)
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):
             states = self._search(i, j, flexible, allowed, cell, stack_b=stack_b)
