@@ -119,3 +119,22 @@ def smoke_dataset(tmp_path_factory):
         if not summary.exists():
             summary.write_text(json.dumps(generate(load_split("smoke"), path, GenerateOptions(workers=2))))
     return path, json.loads(summary.read_text())
+
+
+@pytest.fixture(scope="module")
+def team_split(tmp_path_factory):
+    """(split, folder): one hall scenario of a 1.2 kg plate with three handles, few
+    candidates, so every triple is labelled in seconds."""
+    from cograsp_ms.dataset.splits import load_split
+    from cograsp_ms.paths import ASSET_DIR
+
+    folder = tmp_path_factory.mktemp("teams")
+    side = 0.7
+    corners = [[side * math.cos(a), side * math.sin(a)] for a in np.deg2rad([90, 210, 330])]
+    mids = [[(p[0] + q[0]) / 2, (p[1] + q[1]) / 2] for p, q in zip(corners, corners[1:] + corners[:1])]
+    plate = {"polygon": corners, "thickness": 0.02, "mass": 1.2, "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in mids]}
+    (folder / "plate.json").write_text(json.dumps(plate))
+    scene = str(ASSET_DIR / "scenes" / "hall.json")
+    split = {"name": "plate", "groups": [{"scenes": [scene], "objects": ["plate.json"], "tables": [0], "yaws": 24, "yaw_indices": [0]}]}
+    (folder / "split.json").write_text(json.dumps(split))
+    return load_split(folder / "split.json"), folder

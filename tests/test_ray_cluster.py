@@ -1,8 +1,8 @@
 """A real Ray cluster started the way a user starts one (`ray start --head`, then a second
 node with `ray start --address`), on 127.0.0.1: `generate --ray ADDRESS` survives a label
-worker killed mid-run and gives the process pool's content hash, and `evaluate --ray
-ADDRESS` gives the pool's episodes apart from timings; `generate --ray` alone keeps to a local
-instance beside it."""
+worker killed mid-run and gives the process pool's content hash; `evaluate --ray ADDRESS`
+and `evaluate-teams --ray ADDRESS` give the pool's episodes apart from timings; `generate
+--ray` alone keeps to a local instance beside it."""
 
 import json
 import os
@@ -144,4 +144,19 @@ def test_evaluate_on_a_cluster_gives_the_pools_episodes(cluster, tmp_path):
         lines = (tmp_path / name / "episodes.jsonl").read_text().splitlines()[1:]
         episodes[name] = [_without_timings(json.loads(line)) for line in lines]
     assert len(episodes["pool"]) == 1 and episodes["pool"][0]["attempts"]
+    assert episodes["ray"] == episodes["pool"]
+
+
+def test_evaluate_teams_on_a_cluster_gives_the_pools_episodes(cluster, team_split, tmp_path):
+    """Three-robot scenarios: the triples labelled and ranked on the cluster are the pool's."""
+    _, folder = team_split
+    episodes = {}
+    for name, backend in (("pool", ["--workers", "1"]), ("ray", ["--ray", cluster])):
+        argv = [*COGRASP, "evaluate-teams", "--split", str(folder / "split.json"), "--k", "1", "3", "--out", str(tmp_path / name), *backend, "--json"]
+        done = subprocess.run(argv, capture_output=True, text=True, timeout=1200)
+        assert done.returncode == 0, done.stderr[-3000:]
+        lines = (tmp_path / name / "episodes.jsonl").read_text().splitlines()[1:]
+        episodes[name] = [_without_timings(json.loads(line)) for line in lines]
+    assert [e["policy"] for e in episodes["pool"]] == ["ce", "ce_screened", "random"]
+    assert episodes["pool"][0]["feasible_triples"] > 0
     assert episodes["ray"] == episodes["pool"]

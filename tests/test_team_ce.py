@@ -16,7 +16,6 @@ from cograsp_ms.ce.team_ranking import every_triple, ranked_triples
 from cograsp_ms.dataset.splits import load_split
 from cograsp_ms.evaluation.episodes import read_episodes
 from cograsp_ms.evaluation.teams import TeamSettings, evaluate_teams
-from cograsp_ms.paths import ASSET_DIR
 from cograsp_ms.policies.pair_policies import BUNDLED_MODEL
 from cograsp_ms.reasons import Reason
 
@@ -86,22 +85,6 @@ def test_the_team_objective_prefers_embeddings_that_score_feasible_tuples_higher
     count = torch.tensor([3, 2])
     ranked = torch.tensor([[1.0, -1.0, -1.0], [1.0, -1.0, 0.0]])
     assert negative_sampling_loss(ranked, positive, count, 0.1) < negative_sampling_loss(-ranked, positive, count, 0.1)
-
-
-@pytest.fixture(scope="module")
-def team_split(tmp_path_factory):
-    """One hall scenario of a 1.2 kg plate with three handles: few candidates, so every
-    triple is labelled in seconds."""
-    folder = tmp_path_factory.mktemp("teams")
-    side = 0.7
-    corners = [[side * math.cos(a), side * math.sin(a)] for a in np.deg2rad([90, 210, 330])]
-    mids = [[(p[0] + q[0]) / 2, (p[1] + q[1]) / 2] for p, q in zip(corners, corners[1:] + corners[:1])]
-    plate = {"polygon": corners, "thickness": 0.02, "mass": 1.2, "handles": [{"position": p, "radius": 0.015, "height": 0.1} for p in mids]}
-    (folder / "plate.json").write_text(json.dumps(plate))
-    scene = str(ASSET_DIR / "scenes" / "hall.json")
-    split = {"name": "plate", "groups": [{"scenes": [scene], "objects": ["plate.json"], "tables": [0], "yaws": 24, "yaw_indices": [0]}]}
-    (folder / "split.json").write_text(json.dumps(split))
-    return load_split(folder / "split.json"), folder
 
 
 def test_evaluate_teams_ranks_labelled_triples_and_resumes(team_split, tmp_path):
