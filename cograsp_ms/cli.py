@@ -48,6 +48,21 @@ def _scenario(args):
     return Scenario.load(args.scene, args.object, args.table, yaw_index=args.yaw, yaw_rad=args.yaw_rad, flags=True)
 
 
+def _planner_config(args):
+    """The planner's configuration: FAST, the datasets', or with --radial the radial refinement too."""
+    from cograsp_ms.planning.planner import FAST, RADIAL
+
+    return RADIAL if args.radial else FAST
+
+
+def _add_radial_flag(parser) -> None:
+    parser.add_argument(
+        "--radial",
+        action="store_true",
+        help="where a pair gets through neither rigid nor swinging, let a base come in to 0.43 m or go out to 0.67 m from its handle",
+    )
+
+
 def _scenario_and_team(args):
     """(scenario, candidates, ids): --pair (or --triple) checked against the candidates
     (cheap to find) before any planning or physics starts; `plan` and `execute` share this."""
@@ -121,7 +136,7 @@ def _label(args) -> dict:
     from cograsp_ms.reasons import Reason
     from cograsp_ms.writing import write_json_atomic
 
-    oracle = FeasibilityOracle(_scenario(args))
+    oracle = FeasibilityOracle(_scenario(args), _planner_config(args))
     m = len(oracle.candidates)
     progress, close = _progress(args, m, "labelling", "centre")
     labels = oracle.label_all(progress=(lambda i: progress(i + 1)) if progress else None)
@@ -129,6 +144,7 @@ def _label(args) -> dict:
     pairs = m * (m - 1)
     feasible = int(labels.S.sum())
     swinging = 2 * labels.reasons.get(Reason.OK_SWING, 0)
+    radial = 2 * labels.reasons.get(Reason.OK_RADIAL, 0)
     if args.labels_out:
         write_json_atomic(args.labels_out, labels.to_json())
     if not args.json:
@@ -139,13 +155,14 @@ def _label(args) -> dict:
         else:
             print(
                 f"{feasible} of {pairs} ordered pairs feasible ({m} candidates; {swinging} need a base to swing "
-                f"about its handle), {labels.seconds:.1f} s"
+                f"about its handle" + (f", {radial} to move along its arm" if args.radial else "") + f"), {labels.seconds:.1f} s"
             )
     return {
         "m": m,
         "pairs": pairs,
         "feasible": feasible,
         "swinging": swinging,
+        "radial": radial,
         "seconds": labels.seconds,
         "ms_per_pair": 1000 * labels.seconds / pairs if pairs else None,
     }
@@ -156,14 +173,14 @@ def _plan(args) -> dict:
     from cograsp_ms.oracle import FeasibilityOracle
     from cograsp_ms.planning.trajectory import timed
 
-    oracle = FeasibilityOracle(scenario, candidates=candidates)
+    oracle = FeasibilityOracle(scenario, _planner_config(args), candidates)
     plan, reason = oracle.plan(*ids)
     if plan is None:
         if not args.json:
             print(f"{_team_name(ids)} is infeasible: {reason}{_team_hint(scenario, ids)}")
-        return {"feasible": False, "reason": reason, "duration_s": None, "segments": 0, "min_clearance_m": None, "swings": False}
+        return {"feasible": False, "reason": reason, "duration_s": None, "segments": 0, "min_clearance_m": None, "swings": False, "flexes": False}
     check = plan.verify(scenario)
-    reason = reason if check.ok else check.reason  # the planner's ok / ok_swing, as `label` counts it
+    reason = reason if check.ok else check.reason  # the planner's ok / ok_swing / ok_radial, as `label` counts it
     trajectory = timed(plan)
     if args.trajectory_out:
         trajectory.write(args.trajectory_out)
@@ -178,7 +195,8 @@ def _plan(args) -> dict:
         draw_swept(ax, scenario, trajectory)
         save_figure(fig, args.plot)
     if not args.json:
-        formation = "flexible (a base swings about its handle)" if plan.swings else "rigid"
+        how = "a base swings about its handle" if plan.swings else "a base moves along its arm"
+        formation = f"flexible ({how})" if plan.flexes else "rigid"
         print(
             f"{_team_name(ids)} {reason}: {trajectory.duration:.1f} s, {plan.path.segments} Bezier segments, clearance "
             f"{check.min_clearance_m * 100:.1f} cm, {formation} formation"
@@ -190,6 +208,7 @@ def _plan(args) -> dict:
         "segments": plan.path.segments,
         "min_clearance_m": check.min_clearance_m,
         "swings": plan.swings,
+        "flexes": plan.flexes,
     }
 
 
@@ -198,7 +217,7 @@ def _execute(args) -> dict:
     from cograsp_ms.execution import execute_team
     from cograsp_ms.oracle import FeasibilityOracle
 
-    oracle = FeasibilityOracle(scenario, candidates=candidates)
+    oracle = FeasibilityOracle(scenario, _planner_config(args), candidates)
     result, video = execute_team(scenario, ids, video_dir=args.video, oracle=oracle, video_size=args.video_size, video_fps=args.video_fps)
     if not args.json:
         print(_execution_line(ids, result, video) + (_team_hint(scenario, ids) if result.plan_reason is not None else ""))
@@ -248,18 +267,21 @@ def build_parser() -> argparse.ArgumentParser:
     label = sub.add_parser("label", help="feasibility of all ordered candidate pairs")
     _add_scenario_flags(label)
     _add_output(label, "--labels-out", help='JSON {"candidates": [...], "S": [[...]]}')
+    _add_radial_flag(label)
     label.set_defaults(handler=_label)
 
     plan = sub.add_parser("plan", help="transport trajectory for one ordered pair (or triple) of candidates")
     _add_scenario_flags(plan, pair=True)
     _add_output(plan, "--plot", help="PNG with the swept footprints")
     _add_output(plan, "--trajectory-out", help="JSON trajectory sampled at 50 Hz")
+    _add_radial_flag(plan)
     plan.set_defaults(handler=_plan)
 
     execute = sub.add_parser("execute", help="full-physics run of one planned pair (or triple)")
     _add_scenario_flags(execute, pair=True)
     _add_output(execute, "--video", folder=True, help="folder for the mp4 (overview camera)")
     add_video_arguments(execute)
+    _add_radial_flag(execute)
     execute.set_defaults(handler=_execute)
 
     demo = sub.add_parser("demo", help="two robots carry a bar through the lab's 65 cm passage in full physics; writes video + summary")

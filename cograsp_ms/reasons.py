@@ -41,13 +41,17 @@ class Reason(str, Enum):
     JOINT_LIMIT = "joint_limit"
     COLLISION = "collision"
     GOAL_MISSED = "goal_missed"
+    # a pair is feasible (appended: codes never change meaning)
+    OK_RADIAL = "ok_radial"
+    """Planned (or executed) only because a base moves along the line to its handle (in or
+    out within the reach annulus) on the way."""
 
     def __str__(self) -> str:
         return self.value
 
     @property
     def feasible(self) -> bool:
-        return self in (Reason.OK, Reason.OK_SWING)
+        return self in (Reason.OK, Reason.OK_SWING, Reason.OK_RADIAL)
 
     @property
     def code(self) -> int:
@@ -62,7 +66,7 @@ _MEMBERS = list(Reason)
 _CODES = {member: i for i, member in enumerate(_MEMBERS)}
 
 FEASIBLE_CODES = tuple(member.code for member in Reason if member.feasible)
-"""The codes of the labels that count as feasible (ok, ok_swing), for arrays of codes."""
+"""The codes of the labels that count as feasible (ok, ok_swing, ok_radial), for arrays of codes."""
 
 SCREENS = (Reason.SAME_HANDLE, Reason.BASES_OVERLAP, Reason.GRASPS_CANNOT_HOLD, Reason.SINGLE_ROBOT_BLOCKED)
 """The planner's screens, run before any search of the pair (TransportPlanner.screen): a

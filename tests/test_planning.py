@@ -20,7 +20,7 @@ from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
 from cograsp_ms.planning.bezier import BezierPath
 from cograsp_ms.planning.cspace import FormationSpace
-from cograsp_ms.planning.formation import compose, swung
+from cograsp_ms.planning.formation import compose, flexed
 from cograsp_ms.planning.plan import placed_bases
 from cograsp_ms.planning.planner import FAST, PlannerConfig, TransportPlanner
 from cograsp_ms.planning.timing import CarryLimits, FormationGeometricPath
@@ -193,14 +193,27 @@ def test_masks_shared_across_scenarios_are_those_a_fresh_space_builds():
         assert not (planner.mask(k) & ~planner.space.object_free.astype(bool)).any()
 
 
-def test_placed_bases_is_compose_of_swung_offsets():
+def test_placed_bases_is_compose_of_flexed_offsets():
     """The dense check's one-pass placement of both bases equals composing each object frame
-    with the base's offset swung about its handle (bit for bit: labels must not change)."""
+    with the base's offset swung about its handle and moved along the line to it (bit for
+    bit: labels must not change); a radial move keeps the base facing its handle at the
+    arm's length plus the move."""
     rng = np.random.default_rng(3)
-    q = np.column_stack([rng.uniform(-5, 5, (500, 2)), rng.uniform(-7, 7, 500), rng.uniform(-0.6, 0.6, (500, 2))])
+    swings, radial = rng.uniform(-0.6, 0.6, (500, 2)), rng.uniform(-0.15, 0.15, (500, 2))
+    radial[:100] = 0.0
+    q = np.column_stack([rng.uniform(-5, 5, (500, 2)), rng.uniform(-7, 7, 500), swings, radial])
     offsets, anchors = rng.uniform(-1, 1, (2, 3)), rng.uniform(-0.5, 0.5, (2, 2))
-    expected = np.stack([compose(q[:, :3], swung(offsets[k], anchors[k], q[:, 3 + k])) for k in range(2)], axis=1)
-    assert np.array_equal(placed_bases(q, offsets, anchors), expected)
+    expected = np.stack([compose(q[:, :3], flexed(offsets[k], anchors[k], q[:, 3 + k], q[:, 5 + k])) for k in range(2)], axis=1)
+    placed = placed_bases(q, offsets, anchors)
+    assert np.array_equal(placed, expected)
+    handles = np.stack([compose(q[:, :3], np.append(anchors[k], 0.0))[:, :2] for k in range(2)], axis=1)
+    arms = np.linalg.norm(offsets[:, :2] - anchors, axis=1)
+    assert np.allclose(np.linalg.norm(placed[..., :2] - handles, axis=2), arms + radial)
+    to_handle = handles - placed[..., :2]
+    facing = np.arctan2(to_handle[..., 1], to_handle[..., 0]) - placed[..., 2]  # the handle's bearing in the base frame
+    assert np.allclose(np.angle(np.exp(1j * (facing - facing[:1]))), 0.0, atol=1e-9)
+    unflexed = np.stack([compose(q[:100, :3], flexed(offsets[k], anchors[k], q[:100, 3 + k])) for k in range(2)], axis=1)
+    assert np.array_equal(placed[:100], unflexed)
 
 
 def test_refinement_plans_pairs_a_rigid_formation_cannot_carry(tmp_path):
@@ -266,7 +279,7 @@ def test_pairs_that_swing_through_a_corridor_are_planned_on_the_finer_lattice(tm
     scenario = Scenario.load("l_corridor", "lab_bar", 1, 0)
     oracle = FeasibilityOracle(scenario)
     planner, m = oracle.planner, len(oracle.candidates)
-    swinging = [k for k in range(m) if planner.swings_alone(k)]
+    swinging = [k for k in range(m) if planner.flexes_alone(k)]
     assert swinging
     pairs = [(i, j) for i in swinging for j in range(m) if planner.screen(i, j) is None]
     plan = next(p for p in (oracle.plan(i, j)[0] for i, j in pairs) if p is not None)

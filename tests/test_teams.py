@@ -69,7 +69,7 @@ def test_a_planned_triple_is_a_verified_rigid_formation_of_three(tray):
     scenario, oracle = tray
     ids = first_feasible_triple(oracle)
     plan, reason = oracle.plan(*ids)
-    assert reason == Reason.OK and plan.pair == ids and plan.path.control.shape[-1] == 6 and not plan.swings
+    assert reason == Reason.OK and plan.pair == ids and plan.path.control.shape[-1] == 3 + 2 * 3 and not plan.flexes
     check = plan.verify(scenario)
     assert check.ok and check.reach_min_m == pytest.approx(0.55) and check.reach_max_m == pytest.approx(0.55)
     trajectory = timed(plan)

@@ -1,6 +1,7 @@
-"""Where the two bases are for an object configuration: each base keeps the pose it had
+"""Where the bases are for an object configuration: each base keeps the pose it had
 relative to the object at the grasp (a rigid formation), possibly swung about its
-grasped handle by an angle beta (formation flexibility)."""
+grasped handle by an angle beta and moved along the line to it by rho (formation
+flexibility)."""
 
 from __future__ import annotations
 
@@ -24,13 +25,15 @@ def compose(frames: np.ndarray, offset) -> np.ndarray:
     return np.stack([x, y, frames[:, 2] + offset[..., 2]], axis=1)
 
 
-def swung(offset, anchor, beta) -> np.ndarray:
-    """A base's pose in the object frame, (3,) or (N, 3) for an array of angles, after
-    swinging by `beta` about the grasped handle at `anchor` (object frame): it keeps its
-    distance to the handle and keeps facing it."""
-    beta = np.asarray(beta, dtype=float)
+def flexed(offset, anchor, beta, rho=0.0) -> np.ndarray:
+    """A base's pose in the object frame, (3,) or (N, 3) for arrays of angles or radial
+    moves, after swinging by `beta` about the grasped handle at `anchor` (object frame) and
+    moving `rho` along the line to it (positive: away from the handle, within the reach
+    annulus): it keeps facing the handle."""
+    beta, rho = np.broadcast_arrays(np.asarray(beta, dtype=float), np.asarray(rho, dtype=float))
     dx, dy = offset[0] - anchor[0], offset[1] - anchor[1]
-    c, s = np.cos(beta), np.sin(beta)
+    scale = 1.0 + rho / np.sqrt(dx * dx + dy * dy)  # as plan.py's compiled placement computes it
+    c, s = scale * np.cos(beta), scale * np.sin(beta)
     return np.stack([anchor[0] + c * dx - s * dy, anchor[1] + s * dx + c * dy, offset[2] + beta], axis=-1)
 
 

@@ -77,19 +77,19 @@ from cograsp_ms.planning.bezier import through_waypoints
 from cograsp_ms.planning.bounded import BoundedCache
 from cograsp_ms.planning.collision import collides, first_collision, first_outside
 from cograsp_ms.planning.cspace import FormationSpace, offset_key
-from cograsp_ms.planning.formation import compose, relative_pose, swung, transform_points
+from cograsp_ms.planning.formation import compose, flexed, relative_pose, transform_points
 from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.regions import grow_boxes
 from cograsp_ms.planning.search import Workspace, astar, cost_to_go, decode, reachable
 from cograsp_ms.planning.statics import can_hold, can_hold_team
-from cograsp_ms.planning.swing import compatible_modes, usable_modes
+from cograsp_ms.planning.swing import RIGID, ModeChain, compatible_modes, usable_modes
 from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN
 from cograsp_ms.provenance import provenance
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
 
-__all__ = ["FAST", "REFERENCE", "Plan", "PlannerConfig", "TransportPlanner"]
+__all__ = ["FAST", "RADIAL", "REFERENCE", "Plan", "PlannerConfig", "TransportPlanner"]
 
 
 @dataclass(frozen=True)
@@ -122,7 +122,12 @@ class PlannerConfig:
     swing_deg: tuple[float, ...] = (-30.0, 0.0, 30.0)
     """Swing modes of each base about its handle for the refinement; (0.0,) = rigid only."""
     swing_weight: float = 20.0
-    """w_F: metres of travel that one metre of swing arc costs in the search."""
+    """w_F: metres of travel that one metre of a base's motion on the object (a swing arc,
+    a radial move) costs in the search."""
+    radial_m: tuple[float, ...] = ()
+    """Radial modes of each base (m along the line to its handle from the grasp's 0.55 m:
+    negative in, positive out, within the reach annulus) for a second refinement, tried
+    where the swing fails; () = none (the labels of the shipped datasets)."""
     fallback_refine: int = 2
     """A candidate that cannot carry the object alone on this lattice is tried again on
     one this many times finer (tight spots between tables and walls), and its pairs are
@@ -130,6 +135,9 @@ class PlannerConfig:
 
 
 FAST = PlannerConfig()
+RADIAL = replace(FAST, radial_m=(-0.12, 0.12))
+"""FAST with the radial refinement: where a pair gets through neither rigid nor swinging, a
+base may come in to 0.43 m from its handle or go out to 0.67 m on the way (`--radial`)."""
 REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
@@ -184,9 +192,10 @@ class TransportPlanner:
         self.offsets = [relative_pose(self.start, c.base_pose) for c in candidates]
         handles_local = np.array([h.position for h in scenario.obj.handles])
         self.grasp_local = [handles_local[c.handle] for c in candidates]
-        self.betas = np.unique(np.deg2rad(np.append(config.swing_deg, 0.0)))
-        self.unswung = int(np.flatnonzero(self.betas == 0.0)[0])
-        self.swing_costs = config.swing_weight * robot_model.GRASP_RADIUS * np.diff(self.betas)
+        self.chains = [RIGID, ModeChain.swing(config.swing_deg)] + ([ModeChain.radial(config.radial_m)] if config.radial_m else [])
+        """Mode chains by refinement (`chain` arguments below): 0 rigid, 1 swing, 2 radial
+        (where configured); a chain of one mode does not refine."""
+        self.refinements = [f for f in range(1, len(self.chains)) if len(self.chains[f]) > 1]
         self._unpacked = BoundedCache(PLANNER_MASK_BYTES) if parent is None else parent._unpacked
         self._pooled = BoundedCache(PLANNER_POOLED_BYTES) if parent is None else parent._pooled
         """Candidates' masks and mode stacks, unpacked, and (apart) their 2x poolings: one
@@ -197,7 +206,7 @@ class TransportPlanner:
         self._single: dict[int, bool] = {}
         self._handed: dict[int, str] = {}
         """Candidates handed (with all their pairs) to a fallback planner: its attribute name."""
-        self._swings_alone: set[int] = set()
+        self._flexes_alone: set[int] = set()
         self._team_statics: dict[tuple[int, ...], bool] = {}
         self._workspace = Workspace()
 
@@ -233,60 +242,59 @@ class TransportPlanner:
         refine = self.config.refine * self.config.fallback_refine
         return TransportPlanner(self.scenario, self.candidates, replace(self.config, refine=refine, fallback_refine=1), self, window)
 
-    @property
-    def flexible(self) -> bool:
-        return len(self.betas) > 1
-
     def mask(self, i: int) -> np.ndarray:
-        """Object poses at which candidate i's unswung base (and the object) are clear."""
-        stack = self._unpacked.get((self._level, "modes", i))
-        if stack is not None:
-            return stack[self.unswung]
+        """Object poses at which candidate i's unflexed base (and the object) are clear."""
+        for f in self.refinements:
+            stack = self._unpacked.get((self._level, "modes", i, f))
+            if stack is not None:
+                return stack[self.chains[f].rest]
         mask = self._unpacked.get((self._level, "mask", i))
         if mask is None:
             mask = self.space.base_mask(self.offsets[i])
             self._unpacked.put((self._level, "mask", i), mask)
         return mask
 
-    def modes(self, i: int) -> np.ndarray:
-        """(K, T, Y, X): candidate i's mask in each swing mode (zeros where unusable)."""
-        stack = self._unpacked.get((self._level, "modes", i))
+    def modes(self, i: int, chain: int) -> np.ndarray:
+        """(K, T, Y, X): candidate i's mask in each mode of the chain (zeros where unusable)."""
+        stack = self._unpacked.get((self._level, "modes", i, chain))
         if stack is None:
-            usable = usable_modes(self.scenario.carried_outline, self.offsets[i], self.grasp_local[i], self.betas)
-            stack = np.zeros((len(self.betas), *self.lattice.shape), dtype=np.uint8)
-            for k, beta in enumerate(self.betas):
-                if k == self.unswung:
+            modes = self.chains[chain]
+            usable = usable_modes(self.scenario.carried_outline, self.offsets[i], self.grasp_local[i], modes)
+            stack = np.zeros((len(modes), *self.lattice.shape), dtype=np.uint8)
+            for k, (beta, rho) in enumerate(zip(modes.betas, modes.rhos)):
+                if k == modes.rest:
                     stack[k] = self.mask(i)
                 elif usable[k]:
-                    stack[k] = self.space.base_mask(swung(self.offsets[i], self.grasp_local[i], beta))
+                    stack[k] = self.space.base_mask(flexed(self.offsets[i], self.grasp_local[i], beta, rho))
             self._unpacked.pop((self._level, "mask", i))  # the stack holds it
-            self._unpacked.put((self._level, "modes", i), stack)
+            self._unpacked.put((self._level, "modes", i, chain), stack)
         return stack
 
-    def _stack(self, i: int | None, flexible: bool, coarse: bool = False) -> np.ndarray:
-        """Candidate i's mode stack (one layer if rigid; the object's mask for None), on
-        the lattice or its 2x pooling."""
+    def _stack(self, i: int | None, chain: int, coarse: bool = False) -> np.ndarray:
+        """Candidate i's stack of the chain's modes (one layer if rigid; the object's mask
+        for None), on the lattice or its 2x pooling."""
+        chain = chain if i is not None else 0
         if coarse:
-            key = (self._level, i, flexible and i is not None)
+            key = (self._level, i, chain)
             pooled = self._pooled.get(key)
             if pooled is None:
-                pooled = _pooled(self._stack(i, flexible))
+                pooled = _pooled(self._stack(i, chain))
                 self._pooled.put(key, pooled)
             return pooled
         if i is None:
             return self.space.object_free[None]
-        return self.modes(i) if flexible else self.mask(i)[None]
+        return self.modes(i, chain) if chain else self.mask(i)[None]
 
-    def _plane_heuristic(self, i: int | None, flexible: bool, coarse: bool) -> np.ndarray:
+    def _plane_heuristic(self, i: int | None, chain: int, coarse: bool) -> np.ndarray:
         """(Y, X) relaxed cost-to-go (search.py): the planar distance to the goal through the
         cells where candidate i's stack (the object's for None) is free at some yaw and mode."""
-        flexible = flexible and i is not None
-        key = (i, flexible, coarse)
+        chain = chain if i is not None else 0
+        key = (i, chain, coarse)
         if key not in self._heuristics:
-            # named by what the stack depends on: the base's offset, and its handle and swing angles where it swings
-            swing = (tuple(self.grasp_local[i]), tuple(self.betas)) if flexible else None
-            what = ("plane",) if i is None else ("plane", offset_key(self.offsets[i]), swing)
-            field = self._cost_to_go(what, lambda: self._stack(i, flexible, coarse).any(axis=(0, 1))[None], coarse)
+            # named by what the stack depends on: the base's offset, and its handle and modes where it flexes
+            modes = (tuple(self.grasp_local[i]), self.chains[chain].key()) if chain else None
+            what = ("plane",) if i is None else ("plane", offset_key(self.offsets[i]), modes)
+            field = self._cost_to_go(what, lambda: self._stack(i, chain, coarse).any(axis=(0, 1))[None], coarse)
             self._heuristics[key] = field[0]
         return self._heuristics[key]
 
@@ -312,9 +320,9 @@ class TransportPlanner:
             key, lambda: cost_to_go(mask(), goal[0], goal[1], radius, lat.x0 + shift, lat.y0 + shift, k * lat.step, k * lat.yaw_step, c.yaw_radius)
         )
 
-    def _start_layer(self, stack: np.ndarray) -> int:
-        """The unswung layer of a mask stack: every search starts there."""
-        return self.unswung if len(stack) > 1 else 0
+    def _start_layer(self, stack: np.ndarray, chain: int) -> int:
+        """The unflexed layer of a mask stack: every search starts there."""
+        return self.chains[chain].rest if len(stack) > 1 else 0
 
     # ------------------------------------------------------------------ search
     @cached_property
@@ -332,7 +340,7 @@ class TransportPlanner:
         return [cell for _, cell in sorted(set(corners))]
 
     def _start_ok(self, i: int | None) -> list[bool]:
-        """Per start corner: it is free in candidate i's unswung mask (the object's for None)
+        """Per start corner: it is free in candidate i's unflexed mask (the object's for None)
         and the straight move from the exact start pose to it keeps the object and that base
         clear (dense check)."""
         if i not in self._start_options:
@@ -359,7 +367,7 @@ class TransportPlanner:
         return max([self.space.object_body.radius] + [float(np.hypot(*o[:2])) + corner for o in self.offsets])
 
     def _start_cell(self, ids: tuple[int, ...]) -> tuple[int, int, int] | None:
-        """The start corner nearest the start that the object and the unswung bases of
+        """The start corner nearest the start that the object and the unflexed bases of
         `ids` are free at and reach from the start pose (every search starts there)."""
         options = [self._start_ok(None)] + [self._start_ok(i) for i in ids]
         for k, cell in enumerate(self._start_corners):
@@ -367,30 +375,30 @@ class TransportPlanner:
                 return cell
         return None
 
-    def _search_args(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks, costs: bool) -> tuple:
+    def _search_args(self, a: int | None, b: int | None, chain: int, allowed, cell, coarse: bool, stacks, costs: bool) -> tuple:
         """The arguments `astar` and `reachable` share, for candidates a and b (None: the
-        object alone) from `cell` with both bases unswung, on the lattice or its 2x pooling;
+        object alone) from `cell` with both bases unflexed, on the lattice or its 2x pooling;
         `stacks` (a's, b's; either None) replace their masks; `costs`: for A* (the last item, the workspace's arrays: Workspace.next)."""
         k = 2 if coarse else 1
         stack_a, stack_b = (None, None) if stacks is None else stacks
-        stack_a = self._stack(a, flexible, coarse) if stack_a is None else stack_a
-        stack_b = self._stack(b, flexible, coarse) if stack_b is None else stack_b
+        stack_a = self._stack(a, chain, coarse) if stack_a is None else stack_a
+        stack_b = self._stack(b, chain, coarse) if stack_b is None else stack_b
         start = [min(c // k, n - 1) for c, n in zip(cell, stack_a.shape[1:])]
-        start += [self._start_layer(stack_a), self._start_layer(stack_b)]
-        h_plane = np.maximum(self._plane_heuristic(a, flexible, coarse), self._plane_heuristic(b, flexible, coarse))
+        start += [self._start_layer(stack_a, chain), self._start_layer(stack_b, chain)]
+        h_plane = np.maximum(self._plane_heuristic(a, chain, coarse), self._plane_heuristic(b, chain, coarse))
         work = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size, costs)
         return stack_a, stack_b, allowed, np.array(start), self._cell_heuristic(coarse), h_plane, work
 
-    def _search(self, a: int | None, b: int | None, flexible: bool, allowed, cell, stack_b=None) -> np.ndarray:
+    def _search(self, a: int | None, b: int | None, chain: int, allowed, cell, stack_b=None) -> np.ndarray:
         """A* states of a cheapest path (search.astar) on the lattice; empty if there is none."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, flexible, allowed, cell, False, (None, stack_b), True)
-        lat = self.lattice
+        stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, chain, allowed, cell, False, (None, stack_b), True)
+        lat, costs = self.lattice, self.chains[max(chain, 1)].costs(self.config.swing_weight)  # a rigid search never changes mode
         return astar(
             stack_a,
             stack_b,
             allowed,
-            self.swing_costs,
-            self.swing_costs,
+            costs,
+            costs,
             start,
             h_cell,
             h_plane,
@@ -400,33 +408,33 @@ class TransportPlanner:
             *work,
         )
 
-    def _reaches(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool = False, stacks=None) -> bool:
+    def _reaches(self, a: int | None, b: int | None, chain: int, allowed, cell, coarse: bool = False, stacks=None) -> bool:
         """Is there a path at all (search.reachable: the answer `_search` would give, without
         ordering the states by cost)? On the 2x pooling, no path proves none on the lattice.
-        A swinging search floods the union of each robot's modes first (a cell free in any
-        mode, swings free and any pair of modes allowed): every swinging path is a path
+        A flexing search floods the union of each robot's modes first (a cell free in any
+        mode, mode changes free and any pair of modes allowed): every flexing path is a path
         there, so no path there proves none, over a ninth of the states (in tight scenes
         most swinging pairs end here). `stacks` as for `_flood`."""
-        if flexible and not self._flood(a, b, True, _RIGID, cell, coarse, (self._union(a, coarse), self._union(b, coarse))):
+        if chain and not self._flood(a, b, chain, _RIGID, cell, coarse, (self._union(a, chain, coarse), self._union(b, chain, coarse))):
             return False
-        return self._flood(a, b, flexible, allowed, cell, coarse, stacks)
+        return self._flood(a, b, chain, allowed, cell, coarse, stacks)
 
-    def _flood(self, a: int | None, b: int | None, flexible: bool, allowed, cell, coarse: bool, stacks=None) -> bool:
+    def _flood(self, a: int | None, b: int | None, chain: int, allowed, cell, coarse: bool, stacks=None) -> bool:
         """search.reachable for candidates a and b (`stacks` replacing their masks), with the
-        heuristics of their `flexible` stacks."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, flexible, allowed, cell, coarse, stacks, False)
+        heuristics of their stacks of the chain's modes."""
+        stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, chain, allowed, cell, coarse, stacks, False)
         return reachable(stack_a, stack_b, allowed, start, h_cell, h_plane, *work)
 
-    def _union(self, i: int | None, coarse: bool) -> np.ndarray:
-        """(1, T, Y, X): candidate i's swinging stack free in any mode (the object's mask for
-        None), kept beside the stacks it comes from (the 2x poolings or the masks): every
-        pair with i floods it on both."""
+    def _union(self, i: int | None, chain: int, coarse: bool) -> np.ndarray:
+        """(1, T, Y, X): candidate i's stack of the chain's modes free in any mode (the
+        object's mask for None), kept beside the stacks it comes from (the 2x poolings or
+        the masks): every pair with i floods it on both."""
         if i is None:
-            return self._stack(None, False, coarse)
-        cache, key = (self._pooled if coarse else self._unpacked), (self._level, "union", i, coarse)
+            return self._stack(None, 0, coarse)
+        cache, key = (self._pooled if coarse else self._unpacked), (self._level, "union", i, chain, coarse)
         union = cache.get(key)
         if union is None:
-            union = self._stack(i, True, coarse).max(axis=0, keepdims=True)
+            union = self._stack(i, chain, coarse).max(axis=0, keepdims=True)
             cache.put(key, union)
         return union
 
@@ -439,18 +447,18 @@ class TransportPlanner:
         return self._single[i]
 
     def _alone_reaches_goal(self, i: int) -> bool:
-        """Single-robot search on this lattice, rigid first, then swinging (noted in
-        `_swings_alone`); each on the 2x pooling first (no path there proves none here, at an
-        eighth of the cost). A fallback planner is never asked whether a candidate needs the
-        swing, so it runs the swinging search alone, which finds every rigid way too: a
-        candidate that cannot get through costs one exhaustive search there, not two."""
-        kinds = (False, True) if self.flexible else (False,)
-        for flexible in kinds if self.config.fallback_refine > 1 else kinds[-1:]:
+        """Single-robot search on this lattice, rigid first, then each refinement (noted in
+        `_flexes_alone`); each on the 2x pooling first (no path there proves none here, at an
+        eighth of the cost). A fallback planner is never asked whether a candidate needs to
+        flex, so it runs the refinements alone, which find every rigid way too: a candidate
+        that cannot get through costs one exhaustive search a refinement there, not two."""
+        chains = [0, *self.refinements]
+        for chain in chains if self.config.fallback_refine > 1 or not self.refinements else self.refinements:
             cell = self._start_cell((i,))
-            allowed = np.ones((len(self._stack(i, flexible)), 1), dtype=np.uint8)
-            if cell is not None and self._reaches(i, None, flexible, allowed, cell):
-                if flexible:
-                    self._swings_alone.add(i)
+            allowed = np.ones((len(self._stack(i, chain)), 1), dtype=np.uint8)
+            if cell is not None and self._reaches(i, None, chain, allowed, cell):
+                if chain:
+                    self._flexes_alone.add(i)
                 return True
         return False
 
@@ -521,15 +529,15 @@ class TransportPlanner:
     def _base_obstacles(self):
         return shapely.union(self.scenario.walls, self.scenario.tables)
 
-    def swings_alone(self, i: int) -> bool:
-        """Does candidate i get through alone only by swinging (its pairs that fail here are
+    def flexes_alone(self, i: int) -> bool:
+        """Does candidate i get through alone only by flexing (its pairs that fail here are
         tried on the finer lattice)?"""
-        return self.config.fallback_refine > 1 and self.single_feasible(i) and i in self._swings_alone
+        return self.config.fallback_refine > 1 and self.single_feasible(i) and i in self._flexes_alone
 
     def _fine_may_help(self, i: int) -> bool:
         """Is a pair with candidate i that fails here worth the lattice twice as fine: i gets
-        through alone only by swinging, or the object's passage is narrow (`_narrow`)?"""
-        return self.swings_alone(i) or self._narrow
+        through alone only by flexing, or the object's passage is narrow (`_narrow`)?"""
+        return self.flexes_alone(i) or self._narrow
 
     def on_fine_lattice(self, i: int) -> bool:
         """Was candidate i (and so every pair with it) handed to a fallback lattice?"""
@@ -551,8 +559,9 @@ class TransportPlanner:
     # ------------------------------------------------------------------ plan
     def plan(self, *ids: int) -> tuple[Plan | None, Reason]:
         """A verified plan for the ordered pair (i, j) (robot k takes candidate ids[k]), or
-        for a team of three, or None and the reason: OK for a rigid formation, OK_SWING for
-        a pair's that the refinement had to flex (a team's formation stays rigid)."""
+        for a team of three, or None and the reason: OK for a rigid formation, OK_SWING or
+        OK_RADIAL for a pair's that a refinement had to flex (a team's formation stays
+        rigid)."""
         reason = self.screen(*ids)
         if reason is not None:
             return None, reason
@@ -568,47 +577,53 @@ class TransportPlanner:
         return plan, reason
 
     def _attempts(self, ids: tuple[int, ...]) -> tuple[Plan | None, Reason]:
-        """The rigid formation, then (if it cannot, for a pair) the swinging one."""
-        plan, reason = self._attempt(ids, flexible=False)
-        if plan is None and self.flexible and len(ids) == 2:
-            plan, reason = self._attempt(ids, flexible=True)
+        """The rigid formation, then (if it cannot, for a pair) each refinement in turn: the
+        swinging formation, the radial one; the reason is the first attempt's unless one passes."""
+        plan, reason = self._attempt(ids, 0)
+        for chain in self.refinements if len(ids) == 2 else ():
             if plan is not None:
-                reason = Reason.OK_SWING
+                break
+            plan, failed = self._attempt(ids, chain)
+            if plan is not None:
+                reason = Reason.OK_SWING if chain == 1 else Reason.OK_RADIAL
+            elif chain == 1:
+                reason = failed  # the swing's, as where no radial refinement follows
         return plan, reason
 
-    def _others(self, ids: tuple[int, ...], flexible: bool, coarse: bool = False) -> np.ndarray:
+    def _others(self, ids: tuple[int, ...], chain: int, coarse: bool = False) -> np.ndarray:
         """The stack the search takes for the robots after the first: the second's, or for a
         team of three the AND of the rigid masks of the second and the third (on the 2x
         pooling, the AND of their poolings: optimistic still, so no path there proves none)."""
         if len(ids) == 2:
-            return self._stack(ids[1], flexible, coarse)
-        return np.minimum.reduce([self._stack(k, False, coarse) for k in ids[1:]])
+            return self._stack(ids[1], chain, coarse)
+        return np.minimum.reduce([self._stack(k, 0, coarse) for k in ids[1:]])
 
-    def _attempt(self, ids: tuple[int, ...], flexible: bool) -> tuple[Plan | None, Reason]:
+    def _attempt(self, ids: tuple[int, ...], chain: int) -> tuple[Plan | None, Reason]:
         i, j = ids[:2]
-        allowed = _RIGID
-        if flexible:
-            allowed = compatible_modes([self.offsets[i], self.offsets[j]], [self.grasp_local[i], self.grasp_local[j]], self.betas)
+        modes, allowed = self.chains[chain], _RIGID
+        if chain:
+            allowed = compatible_modes([self.offsets[i], self.offsets[j]], [self.grasp_local[i], self.grasp_local[j]], modes)
         cell = self._start_cell(ids)
         if cell is None:
             return None, Reason.NO_PATH
         for coarse in (True, False):  # the 2x pooling first; the loop ends with the lattice's own stack
-            stack_b = self._others(ids, flexible, coarse)
-            if not self._reaches(i, j, flexible, allowed, cell, coarse, (None, stack_b)):
+            stack_b = self._others(ids, chain, coarse)
+            if not self._reaches(i, j, chain, allowed, cell, coarse, (None, stack_b)):
                 return None, Reason.NO_PATH
-        free, stack_a = self.space.object_free, self._stack(i, flexible)
+        free, stack_a = self.space.object_free, self._stack(i, chain)
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):
-            states = self._search(i, j, flexible, allowed, cell, stack_b=stack_b)
+            states = self._search(i, j, chain, allowed, cell, stack_b=stack_b)
             if len(states) == 0:
                 return None, reason
-            plan, reason, where = self._trajectory(ids, (free, stack_a, stack_b), states)
+            plan, reason, where = self._trajectory(ids, (free, stack_a, stack_b), states, modes)
             if plan is not None:
                 return plan, reason
             # lazy collision checking: block the cells around the failing pose, search again
             if not blocked:
                 stack_b, blocked = stack_b.copy(), True
-            layer = int(np.argmin(np.abs(self.betas - where[4]))) if flexible else 0
+            beta, rho = where[4], where[4 + len(ids)]  # the second robot's mode there
+            layer = int(np.argmin(np.abs(modes.betas - beta) + np.abs(modes.rhos - rho))) if chain else 0
             self._block_around(stack_b[layer], where)
         return None, reason
 
@@ -617,23 +632,24 @@ class TransportPlanner:
         t, iy, ix = lat.nearest(*config[:3])
         mask[[(t + d) % lat.n_yaw for d in (-1, 0, 1)], max(iy - 1, 0) : iy + 2, max(ix - 1, 0) : ix + 2] = 0
 
-    def _trajectory(self, pair, masks, states) -> tuple[Plan | None, Reason, np.ndarray | None]:
+    def _trajectory(self, pair, masks, states, modes: ModeChain) -> tuple[Plan | None, Reason, np.ndarray | None]:
         """Bezier synthesis of a lattice path: convex boxes grown along each run of constant
-        swing modes, a swing-in-place segment between runs, then the dense check. The path
-        has a swing coordinate per robot of `pair` (a team's third robot never swings)."""
+        modes, a mode change in place between runs, then the dense check. The path has a
+        swing and a radial coordinate per robot of `pair` (a team's third robot never flexes)."""
         lat, (free, stack_a, stack_b), robots = self.lattice, masks, len(pair)
         t_idx, y_idx, x_idx, mode_a, mode_b = decode(states, lat.shape, len(stack_b))
-        betas_a = self.betas if len(stack_a) > 1 else np.zeros(1)
-        betas_b = self.betas if len(stack_b) > 1 else np.zeros(1)
+        modes_a = modes if len(stack_a) > 1 else RIGID
+        modes_b = modes if len(stack_b) > 1 else RIGID
         # unwrap yaw indices so the path turns continuously
         steps = (np.diff(t_idx) + lat.n_yaw // 2) % lat.n_yaw - lat.n_yaw // 2
         t_unwrapped = t_idx[0] + np.concatenate([[0], np.cumsum(steps)])
-        swings = [0.0] * robots
+        swings = [0.0] * (2 * robots)
         origin = np.array([lat.x0, lat.y0, -math.pi, *swings])
         scale = np.array([lat.step, lat.step, lat.yaw_step, *swings])
         half = np.array([0.5, 0.5, 0.5, *swings]) * scale
-        configs = origin + np.stack([x_idx, y_idx, t_unwrapped, *[np.zeros_like(x_idx)] * robots], axis=1) * scale
-        configs[:, 3], configs[:, 4] = betas_a[mode_a], betas_b[mode_b]
+        configs = origin + np.stack([x_idx, y_idx, t_unwrapped, *[np.zeros_like(x_idx)] * (2 * robots)], axis=1) * scale
+        configs[:, 3], configs[:, 4] = modes_a.betas[mode_a], modes_b.betas[mode_b]
+        configs[:, 3 + robots], configs[:, 4 + robots] = modes_a.rhos[mode_a], modes_b.rhos[mode_b]
         changes = np.flatnonzero((np.diff(mode_a) != 0) | (np.diff(mode_b) != 0)) + 1
         runs = zip(np.concatenate([[0], changes]), np.concatenate([changes, [len(states)]]))
         points, lo, hi = [], [], []
@@ -652,7 +668,7 @@ class TransportPlanner:
                 self.config.max_box_cells,
             )
             points.extend(begin + junctions)
-            zeros = [np.zeros(len(boxes))] * robots
+            zeros = [np.zeros(len(boxes))] * (2 * robots)
             corners_lo = origin + np.stack([boxes[:, 4], boxes[:, 2], boxes[:, 0], *zeros], axis=1) * scale - half
             corners_hi = origin + np.stack([boxes[:, 5], boxes[:, 3], boxes[:, 1], *zeros], axis=1) * scale + half
             corners_lo[:, 3:] = corners_hi[:, 3:] = configs[begin, 3:]
@@ -687,14 +703,14 @@ class TransportPlanner:
         reason and the configuration (object x, y, yaw, swings) of the first failing sample."""
         configs = plan.path(plan.sample())
         obj, bases = plan.placed(configs)
-        swings = plan.swings  # a rigid formation keeps its reach and its bases apart by construction
-        if swings:
+        flexes = plan.flexes  # a rigid formation keeps its reach and its bases apart by construction
+        if flexes:
             reach = np.linalg.norm(bases[:, :, :2] - transform_points(obj, plan.grasp_local), axis=2)
             bad = (reach.min(axis=1) < robot_model.REACH_MIN) | (reach.max(axis=1) > robot_model.REACH_MAX)
             if bad.any():
                 return Reason.REACH, configs[np.argmax(bad)]
         reason, where = self._collision(obj, list(bases.transpose(1, 0, 2)))
-        if reason is None and swings:
+        if reason is None and flexes:
             space = self.space
             where = first_collision(space.base_body, relative_pose(bases[:, 0], bases[:, 1]), space.base_body, self.config.base_clearance)
             reason = None if where is None else Reason.BASE_BASE

@@ -1,8 +1,8 @@
 """TOPP-RA time parameterisation of the two bases' paths (toppra: path, constraints and
 algorithm as separate objects).
 
-The geometric path is the exact formation path: the plan's Bezier curve (object pose and
-swing angles) mapped to each base's pose, with analytic first and second derivatives, so the timed
+The geometric path is the exact formation path: the plan's Bezier curve (object pose,
+swing angles and radial moves) mapped to each base's pose, with analytic first and second derivatives, so the timed
 motion is the verified one. Limits are the Dingo-O's (ROBOT_FACTS, DC control_omni.yaml)
 scaled down for carrying: friction grasps and a compliant closed chain want gentle
 accelerations (PHYSICS_NOTES carried at <= 0.5 m/s and 0.5 m/s^2).
@@ -35,11 +35,12 @@ class CarryLimits:
 
 
 class FormationGeometricPath(AbstractGeometricPath):
-    """Both bases' (x, y, yaw) along the plan's path, six degrees of freedom.
+    """Every base's (x, y, yaw) along the plan's path, three degrees of freedom a base.
 
     With object pose (q, theta), handle h and handle-to-base vector d (object frame, at
-    zero swing) and swing beta: base = q + R(theta) h + R(phi) d, yaw = phi + const,
-    phi = theta + beta; derivatives follow by the chain rule (J = rotation by 90 deg).
+    zero swing), swing beta and radial move rho: base = q + R(theta) h + l R(phi) d,
+    yaw = phi + const, phi = theta + beta, l = 1 + rho / |d|; derivatives follow by the
+    chain rule (J = rotation by 90 deg).
     """
 
     def __init__(self, plan: Plan):
@@ -47,6 +48,7 @@ class FormationGeometricPath(AbstractGeometricPath):
         self.anchors = np.asarray(plan.grasp_local, dtype=float)
         self.arms = np.asarray(plan.offsets, dtype=float)[:, :2] - self.anchors
         self.yaw_offsets = np.asarray(plan.offsets, dtype=float)[:, 2]
+        self.lengths = np.linalg.norm(self.arms, axis=1)
 
     @property
     def dof(self) -> int:
@@ -59,17 +61,21 @@ class FormationGeometricPath(AbstractGeometricPath):
     def __call__(self, path_positions, order: int = 0):
         s = np.atleast_1d(np.asarray(path_positions, dtype=float))
         q, dq, ddq = self.path(s), self.path.derivative(s), self.path.second_derivative(s)
-        out = []
+        out, robots = [], len(self.anchors)
         for k, (h, d) in enumerate(zip(self.anchors, self.arms)):
             h_w, d_w = _rotated(h, q[:, 2]), _rotated(d, q[:, 2] + q[:, 3 + k])  # handle and arm in the world
             w, dw = dq[:, 2], ddq[:, 2]  # object yaw rate and its derivative
             p, dp = dq[:, 2] + dq[:, 3 + k], ddq[:, 2] + ddq[:, 3 + k]  # base yaw rate and its derivative
+            r = 3 + robots + k  # the arm's length factor l and its derivatives
+            ell, dl, ddl = (1.0 + q[:, r] / self.lengths[k])[:, None], (dq[:, r] / self.lengths[k])[:, None], (ddq[:, r] / self.lengths[k])[:, None]
             if order == 0:
-                xy, yaw = q[:, :2] + h_w + d_w, q[:, 2] + q[:, 3 + k] + self.yaw_offsets[k]
+                xy, yaw = q[:, :2] + h_w + ell * d_w, q[:, 2] + q[:, 3 + k] + self.yaw_offsets[k]
             elif order == 1:
-                xy, yaw = dq[:, :2] + _perp(h_w) * w[:, None] + _perp(d_w) * p[:, None], p
+                xy, yaw = dq[:, :2] + _perp(h_w) * w[:, None] + ell * _perp(d_w) * p[:, None] + dl * d_w, p
             else:
-                xy = ddq[:, :2] + _perp(h_w) * dw[:, None] - h_w * (w**2)[:, None] + _perp(d_w) * dp[:, None] - d_w * (p**2)[:, None]
+                arm, turning = ell * d_w, ell * _perp(d_w)
+                xy = ddq[:, :2] + _perp(h_w) * dw[:, None] - h_w * (w**2)[:, None] + turning * dp[:, None] - arm * (p**2)[:, None]
+                xy = xy + 2 * dl * _perp(d_w) * p[:, None] + ddl * d_w
                 yaw = dp
             out.append(np.concatenate([xy, yaw[:, None]], axis=1))
         result = np.concatenate(out, axis=1)
