@@ -4,14 +4,23 @@
 import math
 
 import numpy as np
+import pytest
 import shapely
+from conftest import assert_succeeded_on_plan
+from trajectory_check import check_trajectory_file
 
 from cograsp_ms import robot_model
+from cograsp_ms.execution import execute_pair
+from cograsp_ms.oracle import FeasibilityOracle
+from cograsp_ms.paths import ASSET_DIR
 from cograsp_ms.planning.bezier import BezierPath
 from cograsp_ms.planning.plan import Plan
-from cograsp_ms.planning.planner import RADIAL
+from cograsp_ms.planning.planner import FAST, RADIAL
 from cograsp_ms.planning.swing import ModeChain, arm_follows, compatible_modes, usable_modes
 from cograsp_ms.planning.timing import FormationGeometricPath, time_parameterise
+from cograsp_ms.planning.trajectory import timed
+from cograsp_ms.reasons import Reason
+from cograsp_ms.scenario import Scenario
 
 
 def _plan(rho_path: np.ndarray, beta_path: np.ndarray) -> Plan:
@@ -72,3 +81,32 @@ def test_the_radial_chain_steps_in_and_out_within_the_reach_annulus():
     assert usable.tolist() == [False, True, True]
     allowed = compatible_modes([np.array([1.05, 0.0, math.pi]), np.array([-1.05, 0.0, 0.0])], [np.array([0.5, 0.0]), np.array([-0.5, 0.0])], chain)
     assert allowed.all()
+
+
+@pytest.fixture(scope="module")
+def dead_end():
+    """The dead_end scene: a 0.8 m corridor ending 1.08 m past its goal, where a bar carried
+    by its two end handles arrives only if the leading base comes in towards its handle."""
+    scenario = Scenario.load("dead_end", "lab_bar", 0, 0)
+    return scenario, FeasibilityOracle(scenario, RADIAL)
+
+
+@pytest.mark.slow
+def test_a_pair_that_needs_a_base_to_come_in_carries_the_bar_into_the_dead_end(dead_end, tmp_path):
+    """Neither rigid nor swinging does any end-handle pair reach the goal; with the radial
+    refinement one does, its leading base in to 0.43 m mid-carry. In full physics the arm
+    follows by IK, the friction grasps hold, and the measured reach comes in below 0.45 m."""
+    scenario, radial = dead_end
+    fast = FeasibilityOracle(scenario, FAST, radial.candidates)
+    ends = [[k for k, c in enumerate(radial.candidates) if c.handle == h] for h in (0, 1)]
+    assert all(fast.plan(i, j)[1] == Reason.NO_PATH for i in ends[0][:2] for j in ends[1])
+    i, j, plan = next((i, j, p) for j in ends[1] for i in ends[0][:1] for p, r in [radial.plan(i, j)] if r == Reason.OK_RADIAL)
+    assert plan.flexes and not plan.swings and plan.verify(scenario).ok
+    inner = robot_model.GRASP_RADIUS + plan.path(plan.sample())[:, 5:].min()
+    assert inner <= 0.45
+    out = tmp_path / "radial.json"
+    timed(plan).write(out)
+    assert check_trajectory_file(out, ASSET_DIR / "scenes" / "dead_end.json", ASSET_DIR / "objects" / "lab_bar.json") == []
+    result, _ = execute_pair(scenario, i, j, oracle=radial)
+    assert_succeeded_on_plan(result, phases={"lift", "carry", "swing", "lower"})
+    assert result.reach_min_m <= 0.45
