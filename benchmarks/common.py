@@ -46,6 +46,9 @@ TIGHT = [
 than rect_panel's 0.63 m across its handles and with tables close to the wall; and
 `l_corridor`, a 0.9 m L-shaped corridor ending in a 0.7 m door."""
 TEAMS = [("hall", "heavy_tray"), ("hall", "heavy_beam"), ("train_a", "heavy_beam"), ("train_b", "heavy_beam")]
+RADIAL_SCENES = [("dead_end", "lab_bar"), ("dead_end", "long_bar")]
+"""Where pairs need the radial refinement: the dead_end corridor, whose end stands closer
+past the goal than an end-grasping formation reaches (benchmarks/execute_agreement.py --radial)."""
 """Objects only three robots carry (assets/objects: the 1.3 kg `heavy_tray`, whose handles no
 pair holds by friction, and the 1.4 kg `heavy_beam`, over two arms' payload), in the `hall`
 (a 2.4 m opening: the tray's formation of three spans about 2 m) and the training scenes
@@ -88,29 +91,38 @@ class Sample(NamedTuple):
     """Is any candidate planned on the fallback lattice?"""
 
 
-def feasible_pairs(entries, rng: np.random.Generator, swinging: bool = False, tries: int = 40, per_scenario: int = 3, robots: int = 2):
-    """Endless Samples of planner-feasible pairs (or triples, `robots` = 3), the entries taken
-    in turn at a random table and yaw each: up to `tries` random pairs that need planning are
-    planned, and up to `per_scenario` of the feasible ones (with `swinging`, only those the
-    refinement plans with a swing) are drawn, weighted towards tight plans (clearance under
-    TIGHT_CLEARANCE), swings and fallback-lattice candidates; a pair is yielded once."""
+def feasible_pairs(
+    entries,
+    rng: np.random.Generator,
+    only: Reason | None = None,
+    tries: int = 40,
+    per_scenario: int = 3,
+    robots: int = 2,
+    config: PlannerConfig = FAST,
+):
+    """Endless Samples of pairs (or triples, `robots` = 3) feasible for a planner of `config`,
+    the entries taken in turn at a random table and yaw each: up to `tries` random pairs that
+    need planning are planned, and up to `per_scenario` of the feasible ones (with `only`,
+    e.g. OK_SWING, those planned for that reason) are drawn, weighted towards tight plans
+    (clearance under TIGHT_CLEARANCE), flexing formations and fallback-lattice candidates; a
+    pair is yielded once."""
     seen = set()
     for draw in itertools.count():
         scenario = random_scenario(entries[draw % len(entries)], rng)
-        oracle = FeasibilityOracle(scenario)
+        oracle = FeasibilityOracle(scenario, config)
         eligible = needs_planning(oracle.planner, robots, rng)
         found = []
         for k in rng.permutation(len(eligible))[:tries]:
             ids = eligible[k]
             plan, reason = oracle.plan(*ids)
             key = (scenario.scene.name, scenario.obj.name, scenario.table, round(scenario.yaw, 6), *ids)
-            if plan is not None and (reason == Reason.OK_SWING or not swinging) and key not in seen:
+            if plan is not None and (only is None or reason == only) and key not in seen:
                 seen.add(key)
                 fallback = any(oracle.planner.on_fine_lattice(i) for i in ids)
                 found.append(Sample(scenario, oracle, ids, plan, plan.verify(scenario).min_clearance_m, fallback))
         if not found:
             continue
-        weights = np.array([1.0 + 3 * (f.clearance_m < TIGHT_CLEARANCE) + 2 * f.plan.swings + 2 * f.fallback for f in found])
+        weights = np.array([1.0 + 3 * (f.clearance_m < TIGHT_CLEARANCE) + 2 * f.plan.flexes + 2 * f.fallback for f in found])
         for k in rng.choice(len(found), size=min(per_scenario, len(found)), replace=False, p=weights / weights.sum()):
             yield found[k]
 

@@ -13,8 +13,10 @@ processes sharing the core do not inflate as they do the wall time. "peak_rss_by
 scenario: so far) is the process's peak resident memory; "labels_sha256" of a scenario is a
 digest of its labels and reasons, to compare the labels of two versions. Each scenario's
 line goes to stderr as it is done (a tight run takes an hour).
---clearances OBJECT BASE plans with those clearances (m) instead of the configured ones.
-Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight] [--clearances OBJECT BASE]
+--clearances OBJECT BASE plans with those clearances (m) instead of the configured ones;
+--radial labels with the radial refinement too (planner.RADIAL; "radial_pairs" counts the
+feasible ordered pairs only it found).
+Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight] [--clearances OBJECT BASE] [--radial]
 """
 
 import argparse
@@ -30,7 +32,7 @@ from cograsp_ms import specs
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.dataset.record import peak_rss_bytes
 from cograsp_ms.oracle import FeasibilityOracle
-from cograsp_ms.planning.planner import FAST
+from cograsp_ms.planning.planner import FAST, RADIAL
 from cograsp_ms.provenance import provenance
 from cograsp_ms.scenario import Scenario
 from common import TIGHT
@@ -42,8 +44,11 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--tight", action="store_true", help="label the tight scenes instead of the training ones")
     parser.add_argument("--clearances", type=float, nargs=2, metavar=("OBJECT", "BASE"), help="object and base clearance (m)")
+    parser.add_argument("--radial", action="store_true", help="label with the radial refinement too (planner.RADIAL)")
     args = parser.parse_args()
-    config = FAST if args.clearances is None else replace(FAST, object_clearance=args.clearances[0], base_clearance=args.clearances[1])
+    config = RADIAL if args.radial else FAST
+    if args.clearances is not None:
+        config = replace(config, object_clearance=args.clearances[0], base_clearance=args.clearances[1])
     rng = np.random.default_rng(args.seed)
     rows = []
     for k in range(args.scenarios):
@@ -94,6 +99,8 @@ def main():
                 "cpu_seconds_per_scenario_p95": float(np.percentile([r["cpu_seconds"] for r in rows], 95)),
                 "feasible_fraction": sum(r["feasible"] for r in rows) / max(total_pairs, 1),
                 "swinging_pairs": sum(2 * r["reasons"].get("ok_swing", 0) for r in rows),
+                "radial_pairs": sum(2 * r["reasons"].get("ok_radial", 0) for r in rows),
+                "scenarios_without_feasible_pair": sum(r["feasible"] == 0 for r in rows),
                 "peak_rss_bytes": peak_rss_bytes(),
                 "per_scenario": rows,
                 "provenance": provenance(planner_config=config, seed=args.seed, tight=args.tight),

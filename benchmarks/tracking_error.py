@@ -24,6 +24,7 @@ import numpy as np
 
 from cograsp_ms.execution import execute_pair
 from cograsp_ms.policies.transport_executor import PHASES, Tracking
+from cograsp_ms.reasons import Reason
 from common import TIGHT, TRAINING_SCENARIOS, feasible_pairs, pair_row, provenance
 
 STATS = ("max", "p50", "p95", "p99")
@@ -41,7 +42,8 @@ def sampled(args):
     streams = [(args.pairs, False), (args.swinging, True)]
     entries = TIGHT if args.tight else TRAINING_SCENARIOS
     for n, swinging in streams:
-        fresh = (s for s in feasible_pairs(entries, np.random.default_rng(args.seed), swinging) if key(s) not in seen)
+        only = Reason.OK_SWING if swinging else None
+        fresh = (s for s in feasible_pairs(entries, np.random.default_rng(args.seed), only) if key(s) not in seen)
         for sample in itertools.islice(fresh, n):
             seen.add(key(sample))
             yield sample

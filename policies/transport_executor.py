@@ -4,9 +4,10 @@ Every robot: arm to pre-grasp with open grippers, straight approach, close the
 force-limited pads, coordinated lift to the 0.45 m carry height, carry with the bases
 tracking the TOPP-RA-timed trajectory (absolute base-pose PD targets, i.e. feed-forward
 of the timed path plus the drives' feedback, corrected from the measured object pose by
-`ObjectFeedback` unless switched off) while the arms hold their posture — or,
-where the plan swings a base about its handle, follow IK that keeps the gripper where it
-is on the object — coordinated lowering at the goal, release, retreat. Nothing but
+`ObjectFeedback` unless switched off) while the arms hold their posture — or, where the
+plan swings a base about its handle or moves it along the line to it, follow IK that keeps
+the gripper where it is on the object — coordinated lowering at the goal, release,
+retreat. Nothing but
 friction holds the object. Every carry step is checked: slip of each handle in its
 gripper frame, both pads of every gripper in contact, reach annulus, arm joint limits, wall/table contact.
 Success is the task's own `evaluate()` verdict at the end with no per-step check failed.
@@ -31,7 +32,7 @@ from cograsp_ms.reasons import Reason
 LOWER_TCP_HEIGHT = 0.25
 PHASES = ("lift", "carry", "swing", "lower")
 """Tracked phases; "swing" is the part of the carry where a base's planned pose relative
-to the object changes (it swings about its handle)."""
+to the object changes (it swings about its handle or moves along the line to it)."""
 SWING_RATE = 1e-3
 """A carry step is a swing where some base's planned pose in the object frame changes
 faster than this (m/s, rad/s); Bezier segments of constant swing do not change it at all."""

@@ -11,6 +11,7 @@ import numpy as np
 from cograsp_ms.dataset import store
 from cograsp_ms.dataset.identity import dataset_identities, distinct_physical
 from cograsp_ms.errors import InputError
+from cograsp_ms.reasons import Reason
 from cograsp_ms.specs import SpecError
 
 
@@ -24,6 +25,7 @@ def describe(path: str | Path, verify: bool = False) -> dict:
         store.verify(path)
     attrs = store.read_attrs(path)
     names = json.loads(attrs["reason_names"])
+    feasible_codes = [k for k, name in enumerate(names) if Reason(name).feasible]  # the file's own codes
     histogram = np.zeros(len(names), dtype=np.int64)
     ms, feasible, pairs, empty = [], 0, 0, 0
     triples, triple_histogram, without_triple = 0, np.zeros(len(names), dtype=np.int64), 0
@@ -46,7 +48,7 @@ def describe(path: str | Path, verify: bool = False) -> dict:
                     codes = g["triple_reason"][()].astype(np.int64)
                     triples += len(codes)
                     triple_histogram += np.bincount(codes, minlength=len(names))
-                    without_triple += int(not np.isin(codes, [names.index("ok"), names.index("ok_swing")]).any())
+                    without_triple += int(not np.isin(codes, feasible_codes).any())
     except (OSError, KeyError) as err:
         raise SpecError(f"{path}: damaged dataset ({type(err).__name__}: {' '.join(str(err).split())[:160]}); check it with --verify") from None
     ms = np.array(ms) if ms else np.zeros(1, dtype=int)
@@ -68,12 +70,12 @@ def describe(path: str | Path, verify: bool = False) -> dict:
         "scenarios_without_feasible_pair": empty,
         "reasons": {names[k]: int(n) for k, n in enumerate(histogram) if n},
         "verified": verify,
-        **(_teams(triples, triple_histogram, without_triple, names) if triples else {}),
+        **(_teams(triples, triple_histogram, without_triple, names, feasible_codes) if triples else {}),
     }
 
 
-def _teams(triples: int, histogram: np.ndarray, without: int, names: list[str]) -> dict:
-    feasible = int(histogram[names.index("ok")] + histogram[names.index("ok_swing")])
+def _teams(triples: int, histogram: np.ndarray, without: int, names: list[str], feasible_codes: list[int]) -> dict:
+    feasible = int(histogram[feasible_codes].sum())
     return {
         "triples": triples,
         "feasible_triples": feasible,
