@@ -195,7 +195,11 @@ class TransportPlanner:
         self.chains = [RIGID, ModeChain.swing(config.swing_deg)] + ([ModeChain.radial(config.radial_m)] if config.radial_m else [])
         """Mode chains by refinement (`chain` arguments below): 0 rigid, 1 swing, 2 radial
         (where configured); a chain of one mode does not refine."""
-        self.refinements = [f for f in range(1, len(self.chains)) if len(self.chains[f]) > 1]
+        swing = [1] if len(self.chains[1]) > 1 else []
+        self.passes = [[0, *swing]] + ([[2]] if len(self.chains) > 2 and len(self.chains[2]) > 1 else [])
+        """The chains a pair tries in turn, on this lattice and then on its fallbacks, before
+        the next pass: rigid and swinging, then (where configured) radial. A pair feasible
+        without the radial modes keeps its plan and reason with them."""
         self._unpacked = BoundedCache(PLANNER_MASK_BYTES) if parent is None else parent._unpacked
         self._pooled = BoundedCache(PLANNER_POOLED_BYTES) if parent is None else parent._pooled
         """Candidates' masks and mode stacks, unpacked, and (apart) their 2x poolings: one
@@ -203,7 +207,7 @@ class TransportPlanner:
         self._level = (config.refine, None if window is None else tuple((w.start, w.stop) for w in window))
         self._heuristics: dict = {}
         self._start_options: dict = {}
-        self._single: dict[int, bool] = {}
+        self._single: dict[tuple[int, int], bool] = {}
         self._handed: dict[int, str] = {}
         """Candidates handed (with all their pairs) to a fallback planner: its attribute name."""
         self._flexes_alone: set[int] = set()
@@ -244,7 +248,7 @@ class TransportPlanner:
 
     def mask(self, i: int) -> np.ndarray:
         """Object poses at which candidate i's unflexed base (and the object) are clear."""
-        for f in self.refinements:
+        for f in range(1, len(self.chains)):
             stack = self._unpacked.get((self._level, "modes", i, f))
             if stack is not None:
                 return stack[self.chains[f].rest]
@@ -439,21 +443,26 @@ class TransportPlanner:
         return union
 
     def single_feasible(self, i: int) -> bool:
-        """Can candidate i's base, attached alone to the object (swinging if it must), carry
+        """Can candidate i's base, attached alone to the object (flexing if it must), carry
         it to the goal? A pair needs this of both its candidates. Nothing attached to the
         object gets through where the object alone cannot."""
-        if i not in self._single:
-            self._single[i] = self._object_reaches_goal and (self._alone_reaches_goal(i) or self._feasible_on_fine_lattice(i))
-        return self._single[i]
+        return any(self._single_in_pass(i, p) for p in range(len(self.passes)))
 
-    def _alone_reaches_goal(self, i: int) -> bool:
-        """Single-robot search on this lattice, rigid first, then each refinement (noted in
-        `_flexes_alone`); each on the 2x pooling first (no path there proves none here, at an
-        eighth of the cost). A fallback planner is never asked whether a candidate needs to
-        flex, so it runs the refinements alone, which find every rigid way too: a candidate
-        that cannot get through costs one exhaustive search a refinement there, not two."""
-        chains = [0, *self.refinements]
-        for chain in chains if self.config.fallback_refine > 1 or not self.refinements else self.refinements:
+    def _single_in_pass(self, i: int, p: int) -> bool:
+        """single_feasible with the chains of pass p: on this lattice, else on a fallback."""
+        if (i, p) not in self._single:
+            self._single[i, p] = self._object_reaches_goal and (self._alone_reaches_goal(i, self.passes[p]) or self._feasible_on_fine_lattice(i, p))
+        return self._single[i, p]
+
+    def _alone_reaches_goal(self, i: int, chains: list[int]) -> bool:
+        """Single-robot search on this lattice over the chains in turn, rigid first (a flexing
+        success noted in `_flexes_alone`); each on the 2x pooling first (no path there proves
+        none here, at an eighth of the cost). A fallback planner is never asked whether a
+        candidate needs to flex, so it runs the flexing chains alone, which find every rigid
+        way too: a candidate that cannot get through costs one exhaustive search a chain
+        there, not two."""
+        flexing = [chain for chain in chains if chain]
+        for chain in chains if self.config.fallback_refine > 1 or not flexing else flexing:
             cell = self._start_cell((i,))
             allowed = np.ones((len(self._stack(i, chain)), 1), dtype=np.uint8)
             if cell is not None and self._reaches(i, None, chain, allowed, cell):
@@ -462,13 +471,14 @@ class TransportPlanner:
                 return True
         return False
 
-    def _feasible_on_fine_lattice(self, i: int) -> bool:
-        """A candidate that fails alone is handed to a fallback lattice (with all its pairs)
-        where that can help and it gets through there: `fine_start` if its base starts
-        wedged (`_wedged`), `fine` if the object's passage is narrow (`_narrow`)."""
-        if self._wedged(i) and self.fine_start.single_feasible(i):
+    def _feasible_on_fine_lattice(self, i: int, p: int) -> bool:
+        """A candidate that fails alone in pass p is handed to a fallback lattice (with all
+        its pairs) where that can help and it gets through there in that pass: `fine_start`
+        if its base starts wedged (`_wedged`), `fine` if the object's passage is narrow
+        (`_narrow`)."""
+        if self._wedged(i) and self.fine_start._single_in_pass(i, p):
             self._handed[i] = "fine_start"
-        elif self._narrow and self.fine.single_feasible(i):
+        elif self._narrow and self.fine._single_in_pass(i, p):
             self._handed[i] = "fine"
         return i in self._handed
 
@@ -568,27 +578,32 @@ class TransportPlanner:
         handed = {self._handed[k] for k in ids if k in self._handed}
         if handed:
             return getattr(self, "fine" if "fine" in handed else "fine_start").plan(*ids)
-        plan, reason = self._attempts(ids)
+        first = None
+        for chains in self.passes if len(ids) == 2 else self.passes[:1]:
+            plan, reason = self._pass(ids, chains)
+            if plan is not None:
+                return plan, reason
+            first = first or reason  # a pair failing every pass: the reason without the radial modes
+        return None, first
+
+    def _pass(self, ids: tuple[int, ...], chains: list[int]) -> tuple[Plan | None, Reason]:
+        """The chains' attempts on this lattice, then on the fallbacks that may help."""
+        plan, reason = self._attempts(ids, chains)
         for fallback, needed in ((self.fine_start, self._wedged), (self.fine, self._fine_may_help)):
             if plan is None and any(needed(k) for k in ids):
-                fine_plan, fine_reason = fallback._attempts(ids)
+                fine_plan, fine_reason = fallback._attempts(ids, chains)
                 if fine_plan is not None:
                     return fine_plan, fine_reason
         return plan, reason
 
-    def _attempts(self, ids: tuple[int, ...]) -> tuple[Plan | None, Reason]:
-        """The rigid formation, then (if it cannot, for a pair) each refinement in turn: the
-        swinging formation, the radial one; the reason is the first attempt's unless one passes."""
-        plan, reason = self._attempt(ids, 0)
-        for chain in self.refinements if len(ids) == 2 else ():
+    def _attempts(self, ids: tuple[int, ...], chains: list[int]) -> tuple[Plan | None, Reason]:
+        """The chains' formations in turn (a team's rigid only): the first that passes, or
+        the last one's reason."""
+        for chain in chains if len(ids) == 2 else chains[:1]:
+            plan, reason = self._attempt(ids, chain)
             if plan is not None:
-                break
-            plan, failed = self._attempt(ids, chain)
-            if plan is not None:
-                reason = Reason.OK_SWING if chain == 1 else Reason.OK_RADIAL
-            elif chain == 1:
-                reason = failed  # the swing's, as where no radial refinement follows
-        return plan, reason
+                return plan, (Reason.OK, Reason.OK_SWING, Reason.OK_RADIAL)[chain]
+        return None, reason
 
     def _others(self, ids: tuple[int, ...], chain: int, coarse: bool = False) -> np.ndarray:
         """The stack the search takes for the robots after the first: the second's, or for a
