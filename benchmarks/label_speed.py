@@ -16,7 +16,8 @@ line goes to stderr as it is done (a tight run takes an hour).
 --clearances OBJECT BASE plans with those clearances (m) instead of the configured ones;
 --radial labels with the radial refinement too (planner.RADIAL; "radial_pairs" counts the
 feasible ordered pairs only it found).
-Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight] [--clearances OBJECT BASE] [--radial]
+--split NAME draws the scenarios from a split (e.g. generalization) instead.
+Run: .venv/bin/python benchmarks/label_speed.py [--scenarios N] [--seed S] [--tight | --split NAME] [--clearances OBJECT BASE] [--radial]
 """
 
 import argparse
@@ -31,6 +32,7 @@ import numpy as np
 from cograsp_ms import specs
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.dataset.record import peak_rss_bytes
+from cograsp_ms.dataset.splits import load_split
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.planning.planner import FAST, RADIAL
 from cograsp_ms.provenance import provenance
@@ -42,7 +44,9 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--scenarios", type=int, default=6)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--tight", action="store_true", help="label the tight scenes instead of the training ones")
+    kind = parser.add_mutually_exclusive_group()
+    kind.add_argument("--tight", action="store_true", help="label the tight scenes instead of the training ones")
+    kind.add_argument("--split", help="draw the scenarios from this split (name or .json) instead")
     parser.add_argument("--clearances", type=float, nargs=2, metavar=("OBJECT", "BASE"), help="object and base clearance (m)")
     parser.add_argument("--radial", action="store_true", help="label with the radial refinement too (planner.RADIAL)")
     args = parser.parse_args()
@@ -50,16 +54,21 @@ def main():
     if args.clearances is not None:
         config = replace(config, object_clearance=args.clearances[0], base_clearance=args.clearances[1])
     rng = np.random.default_rng(args.seed)
+    drawn = None if args.split is None else rng.choice(len(load_split(args.split).scenarios), args.scenarios, replace=False)
     rows = []
     for k in range(args.scenarios):
-        if args.tight:
-            scene, obj = TIGHT[k % len(TIGHT)]
-        else:
-            scene, obj = ("train_a", "train_b")[k % 2], ("long_bar", "rect_panel")[(k // 2) % 2]
-        spec = specs.load_scene(scene)
-        table, yaw = int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations if args.tight else 24))
         start, cpu = time.perf_counter(), time.process_time()
-        scenario = Scenario.load(scene, obj, table, yaw)
+        if drawn is not None:
+            entry = load_split(args.split).scenarios[int(drawn[k])]
+            scenario, yaw = entry.load(), entry.yaw_index
+        else:
+            if args.tight:
+                scene, obj = TIGHT[k % len(TIGHT)]
+            else:
+                scene, obj = ("train_a", "train_b")[k % 2], ("long_bar", "rect_panel")[(k // 2) % 2]
+            spec = specs.load_scene(scene)
+            table, yaw = int(rng.integers(len(spec.tables))), int(rng.integers(spec.orientations if args.tight else 24))
+            scenario = Scenario.load(scene, obj, table, yaw)
         candidates = grasp_candidates(scenario)
         labels = FeasibilityOracle(scenario, config, candidates).label_all()
         seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
@@ -67,9 +76,9 @@ def main():
         pairs = m * (m - 1)
         rows.append(
             dict(
-                scene=scene,
-                object=obj,
-                table=table,
+                scene=scenario.scene.name,
+                object=scenario.obj.name,
+                table=scenario.table,
                 yaw=yaw,
                 m=m,
                 pairs=pairs,

@@ -9,8 +9,11 @@ overlapping at the grasp, grasps that can hold the object): an equal share per s
 topped up from the others where a scenario has too few (`sample_pairs`). Prints one JSON object with, per half, the agreement, the
 disagreements both ways with their reasons, and how many pairs needed a swing; each
 scenario's progress goes to stderr as it is done.
---clearances OBJECT BASE plans both with those clearances (m) instead of the configured ones.
-Run: .venv/bin/python benchmarks/reference_agreement.py [--pairs 150] [--seed 0] [--tight | --shipped] [--clearances OBJECT BASE]
+--clearances OBJECT BASE plans both with those clearances (m) instead of the configured ones;
+--radial gives both the radial refinement (planner.RADIAL's modes) and adds a third half,
+"dead_end" (common.RADIAL_SCENES), which --dead-end runs alone.
+Run: .venv/bin/python benchmarks/reference_agreement.py [--pairs 150] [--seed 0] [--tight | --shipped | --dead-end]
+         [--clearances OBJECT BASE] [--radial]
 """
 
 from __future__ import annotations
@@ -24,10 +27,10 @@ from dataclasses import asdict, dataclass, replace
 import numpy as np
 
 from cograsp_ms.candidates import Candidate, grasp_candidates
-from cograsp_ms.planning.planner import FAST, REFERENCE, PlannerConfig, TransportPlanner
+from cograsp_ms.planning.planner import FAST, RADIAL, REFERENCE, PlannerConfig, TransportPlanner
 from cograsp_ms.reasons import Reason
 from cograsp_ms.scenario import Scenario
-from common import SHIPPED, TIGHT, needs_planning, pair_row, provenance, random_scenario
+from common import RADIAL_SCENES, SHIPPED, TIGHT, needs_planning, pair_row, provenance, random_scenario
 
 
 @dataclass
@@ -105,6 +108,8 @@ def compare(draws: list[Draw], config: PlannerConfig = FAST, reference_config: P
         "feasible_reference": sum(r["reference"] for r in rows),
         "swing_fast": sum(r["fast_reason"] == Reason.OK_SWING for r in rows),
         "swing_reference": sum(r["reference_reason"] == Reason.OK_SWING for r in rows),
+        "radial_fast": sum(r["fast_reason"] == Reason.OK_RADIAL for r in rows),
+        "radial_reference": sum(r["reference_reason"] == Reason.OK_RADIAL for r in rows),
         "fast_only": fast_only,
         "reference_only": ref_only,
         "seconds": round(time.perf_counter() - start, 1),
@@ -118,14 +123,23 @@ def main():
     only = parser.add_mutually_exclusive_group()
     only.add_argument("--tight", action="store_true", help="the tight half only")
     only.add_argument("--shipped", action="store_true", help="the shipped half only")
+    only.add_argument("--dead-end", action="store_true", help="with --radial: the dead_end half only")
     parser.add_argument("--clearances", type=float, nargs=2, metavar=("OBJECT", "BASE"), help="object and base clearance (m)")
+    parser.add_argument("--radial", action="store_true", help="both planners with the radial refinement (planner.RADIAL's modes)")
     args = parser.parse_args()
+    if args.dead_end and not args.radial:
+        parser.error("--dead-end needs --radial")
     clearances = {} if args.clearances is None else dict(object_clearance=args.clearances[0], base_clearance=args.clearances[1])
+    if args.radial:
+        clearances["radial_m"] = RADIAL.radial_m
     fast, reference = replace(FAST, **clearances), replace(REFERENCE, **clearances)
     # each half has its own generator, so a half samples the same pairs whether or not the other runs
     halves = {"tight": (TIGHT, np.random.default_rng([args.seed, 1])), "shipped": (SHIPPED, np.random.default_rng(args.seed))}
-    if args.tight or args.shipped:
-        halves = {k: v for k, v in halves.items() if (k == "tight") == args.tight}
+    if args.radial:
+        halves["dead_end"] = (RADIAL_SCENES, np.random.default_rng([args.seed, 2]))
+    chosen = [name for name, flag in (("tight", args.tight), ("shipped", args.shipped), ("dead_end", args.dead_end)) if flag]
+    if chosen:
+        halves = {chosen[0]: halves[chosen[0]]}
     out = {name: compare(sample_pairs(entries, args.pairs, rng, fast), fast, reference) for name, (entries, rng) in halves.items()}
     out["provenance"] = provenance(fast, reference_config=asdict(reference), seed=args.seed, pairs_per_half=args.pairs)
     print(json.dumps(out))
