@@ -14,7 +14,7 @@ from cograsp_ms import specs
 from cograsp_ms.scenario import Scenario, yaw_grid
 
 SCENES = ["train_a", "train_b", "eval", "lab"]
-TIGHT_SCENES = ["tight_door", "tight_corner", "l_corridor"]
+TIGHT_SCENES = ["tight_door", "tight_corner", "l_corridor", "dead_end"]
 """Checked for validity with every object; the rest of this file builds the four above."""
 OBJECTS = ["long_bar", "rect_panel", "t_panel", "triangle", "asym_panel", "lab_bar", "l_panel"]
 
