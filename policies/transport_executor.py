@@ -297,9 +297,12 @@ class TransportExecutor:
         return self._resampled(t, self.trajectory.object), tracks
 
     def _arm_tracks(self, obj, tracks) -> list[np.ndarray | None]:
-        """Per carry step, arm joints keeping each TCP fixed in the planned object frame as
-        the base swings about its handle; None for a base whose pose relative to the
-        object never changes (its arm just holds)."""
+        """Per carry step, the arm's joint targets keeping each TCP fixed in the planned
+        object frame as the base flexes (swings about its handle, moves along the line to
+        it); None for a base whose pose relative to the object never changes (its arm just
+        holds). A target leads the IK solution by damping / stiffness times its velocity: a
+        joint-position PD drive holds a moving joint that far behind its target, and the
+        gripper would drag its handle by as much."""
         out = []
         for k, track in enumerate(tracks):
             if np.ptp(relative_pose(obj, track), axis=0).max() < 1e-4:
@@ -312,7 +315,9 @@ class TransportExecutor:
                 result = robot_model.solve_arm_ik(base, robot_model.base_frame(frame) @ on_object, seed=q)
                 q = result.q if result.reachable else q  # an unreachable target shows up as slip
                 joints.append(q)
-            out.append(np.array(joints))
+            joints = np.array(joints)
+            lag = self.agents[k].arm_damping / self.agents[k].arm_stiffness
+            out.append(joints + lag * np.gradient(joints, self.dt, axis=0))
         return out
 
     def _phase_labels(self, obj, tracks) -> np.ndarray:
