@@ -1,6 +1,7 @@
 """The radial refinement of the formation: a base moves along the line to its handle (in to
 0.43 m, out to 0.67 m) while it carries, its arm following by IK."""
 
+import json
 import math
 
 import numpy as np
@@ -9,7 +10,7 @@ import shapely
 from conftest import assert_succeeded_on_plan
 from trajectory_check import check_trajectory_file
 
-from cograsp_ms import robot_model
+from cograsp_ms import cli, robot_model
 from cograsp_ms.execution import execute_pair
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
@@ -91,16 +92,35 @@ def dead_end():
     return scenario, FeasibilityOracle(scenario, RADIAL)
 
 
-@pytest.mark.slow
-def test_a_pair_that_needs_a_base_to_come_in_carries_the_bar_into_the_dead_end(dead_end, tmp_path):
-    """Neither rigid nor swinging does any end-handle pair reach the goal; with the radial
-    refinement one does, its leading base in to 0.43 m mid-carry. In full physics the arm
-    follows by IK, the friction grasps hold, and the measured reach comes in below 0.45 m."""
+@pytest.fixture(scope="module")
+def radial_pair(dead_end):
+    """(i, j, plan): the first end-handle pair of the dead end that the radial refinement
+    plans, after checking that without it none of those pairs gets there."""
     scenario, radial = dead_end
     fast = FeasibilityOracle(scenario, FAST, radial.candidates)
     ends = [[k for k, c in enumerate(radial.candidates) if c.handle == h] for h in (0, 1)]
     assert all(fast.plan(i, j)[1] == Reason.NO_PATH for i in ends[0][:2] for j in ends[1])
-    i, j, plan = next((i, j, p) for j in ends[1] for i in ends[0][:1] for p, r in [radial.plan(i, j)] if r == Reason.OK_RADIAL)
+    return next((i, j, p) for j in ends[1] for i in ends[0][:1] for p, r in [radial.plan(i, j)] if r == Reason.OK_RADIAL)
+
+
+def test_cograsp_plan_takes_the_radial_refinement_only_with_radial(radial_pair, capsys):
+    i, j, _ = radial_pair
+    argv = ["plan", "--scene", "dead_end", "--object", "lab_bar", "--table", "0", "--yaw", "0", "--pair", str(i), str(j), "--json"]
+    runs = {}
+    for flag in ([], ["--radial"]):
+        assert cli.main(argv + flag) == 0
+        runs[bool(flag)] = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (runs[False]["feasible"], runs[False]["reason"]) == (False, "no_path")
+    assert (runs[True]["feasible"], runs[True]["reason"], runs[True]["flexes"], runs[True]["swings"]) == (True, "ok_radial", True, False)
+
+
+@pytest.mark.slow
+def test_a_pair_that_needs_a_base_to_come_in_carries_the_bar_into_the_dead_end(dead_end, radial_pair, tmp_path):
+    """Neither rigid nor swinging does any end-handle pair reach the goal; with the radial
+    refinement one does, its leading base in to 0.43 m mid-carry. In full physics the arm
+    follows by IK, the friction grasps hold, and the measured reach comes in below 0.45 m."""
+    scenario, radial = dead_end
+    i, j, plan = radial_pair
     assert plan.flexes and not plan.swings and plan.verify(scenario).ok
     inner = robot_model.GRASP_RADIUS + plan.path(plan.sample())[:, 5:].min()
     assert inner <= 0.45
