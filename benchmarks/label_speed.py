@@ -54,12 +54,13 @@ def main():
     if args.clearances is not None:
         config = replace(config, object_clearance=args.clearances[0], base_clearance=args.clearances[1])
     rng = np.random.default_rng(args.seed)
-    drawn = None if args.split is None else rng.choice(len(load_split(args.split).scenarios), args.scenarios, replace=False)
+    split = None if args.split is None else load_split(args.split)
+    drawn = None if split is None else rng.choice(len(split.scenarios), args.scenarios, replace=False)
     rows = []
     for k in range(args.scenarios):
         start, cpu = time.perf_counter(), time.process_time()
         if drawn is not None:
-            entry = load_split(args.split).scenarios[int(drawn[k])]
+            entry = split.scenarios[int(drawn[k])]
             scenario, yaw = entry.load(), entry.yaw_index
         else:
             if args.tight:

@@ -129,10 +129,10 @@ def main():
     args = parser.parse_args()
     if args.dead_end and not args.radial:
         parser.error("--dead-end needs --radial")
-    clearances = {} if args.clearances is None else dict(object_clearance=args.clearances[0], base_clearance=args.clearances[1])
+    overrides = {} if args.clearances is None else dict(object_clearance=args.clearances[0], base_clearance=args.clearances[1])
     if args.radial:
-        clearances["radial_m"] = RADIAL.radial_m
-    fast, reference = replace(FAST, **clearances), replace(REFERENCE, **clearances)
+        overrides["radial_m"] = RADIAL.radial_m
+    fast, reference = replace(FAST, **overrides), replace(REFERENCE, **overrides)
     # each half has its own generator, so a half samples the same pairs whether or not the other runs
     halves = {"tight": (TIGHT, np.random.default_rng([args.seed, 1])), "shipped": (SHIPPED, np.random.default_rng(args.seed))}
     if args.radial:

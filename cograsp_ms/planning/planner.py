@@ -142,6 +142,8 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
+_FEASIBLE_BY_CHAIN = (Reason.OK, Reason.OK_SWING, Reason.OK_RADIAL)
+"""The reason a pair planned with each chain (rigid, swing, radial) is feasible for."""
 PLANNER_MASK_BYTES = 512 << 20
 """Memory a planner's unpacked masks (candidates' mode stacks), its fallback planners'
 included, may take; one evicted is unpacked again from the shared packed masks (cspace.py)
@@ -197,6 +199,8 @@ class TransportPlanner:
         (where configured); a chain of one mode does not refine."""
         swing = [1] if len(self.chains[1]) > 1 else []
         self.passes = [[0, *swing]] + ([[2]] if len(self.chains) > 2 and len(self.chains[2]) > 1 else [])
+        self.step_costs = [chain.costs(config.swing_weight) for chain in self.chains]
+        """Each chain's search cost of a step between neighbouring modes (none for the rigid one)."""
         """The chains a pair tries in turn, on this lattice and then on its fallbacks, before
         the next pass: rigid and swinging, then (where configured) radial. A pair feasible
         without the radial modes keeps its plan and reason with them."""
@@ -396,7 +400,7 @@ class TransportPlanner:
     def _search(self, a: int | None, b: int | None, chain: int, allowed, cell, stack_b=None) -> np.ndarray:
         """A* states of a cheapest path (search.astar) on the lattice; empty if there is none."""
         stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, chain, allowed, cell, False, (None, stack_b), True)
-        lat, costs = self.lattice, self.chains[max(chain, 1)].costs(self.config.swing_weight)  # a rigid search never changes mode
+        lat, costs = self.lattice, self.step_costs[chain]
         return astar(
             stack_a,
             stack_b,
@@ -602,7 +606,7 @@ class TransportPlanner:
         for chain in chains if len(ids) == 2 else chains[:1]:
             plan, reason = self._attempt(ids, chain)
             if plan is not None:
-                return plan, (Reason.OK, Reason.OK_SWING, Reason.OK_RADIAL)[chain]
+                return plan, _FEASIBLE_BY_CHAIN[chain]
         return None, reason
 
     def _others(self, ids: tuple[int, ...], chain: int, coarse: bool = False) -> np.ndarray:
