@@ -216,7 +216,9 @@ class TransportPlanner:
         """Candidates handed (with all their pairs) to a fallback planner: its attribute name."""
         self._flexes_alone: set[int] = set()
         self._team_statics: dict[tuple[int, ...], bool] = {}
-        self._workspace = Workspace()
+        self._workspace = Workspace() if parent is None else parent._workspace
+        """The search's per-state arrays, one set for a planner and its fallbacks (on a fallback
+        lattice 0.8 GB: a search runs on one lattice at a time)."""
 
     @cached_property
     def provenance(self) -> dict:

@@ -76,38 +76,41 @@ class Workspace:
 
 
 @numba.njit(cache=True)
-def _push(keys, vals, size, key, val):
+def _push(heap, size, key, val):
+    """Add (key, val) to the binary min-heap `heap` (N, 2) of `size` entries; the new size.
+    A record holds its key and its state side by side (a state index is exact in a float64
+    below 2^53), so a sift step reads one cache line, and the entry moves into the hole left
+    by the parents it passes (the order of equal keys is that of a swap-based heap)."""
     i = size
-    keys[i] = key
-    vals[i] = val
     while i > 0:
         parent = (i - 1) // 2
-        if keys[parent] <= keys[i]:
+        if heap[parent, 0] <= key:
             break
-        keys[i], keys[parent] = keys[parent], keys[i]
-        vals[i], vals[parent] = vals[parent], vals[i]
+        heap[i, 0], heap[i, 1] = heap[parent, 0], heap[parent, 1]
         i = parent
+    heap[i, 0], heap[i, 1] = key, val
     return size + 1
 
 
 @numba.njit(cache=True)
-def _pop(keys, vals, size):
-    key, val = keys[0], vals[0]
+def _pop(heap, size):
+    """The smallest (key, val) of the heap and its new size."""
+    key, val = heap[0, 0], heap[0, 1]
     size -= 1
-    keys[0], vals[0] = keys[size], vals[size]
+    last_key, last_val = heap[size, 0], heap[size, 1]
     i = 0
     while True:
-        left, right, smallest = 2 * i + 1, 2 * i + 2, i
-        if left < size and keys[left] < keys[smallest]:
-            smallest = left
-        if right < size and keys[right] < keys[smallest]:
-            smallest = right
-        if smallest == i:
+        child = 2 * i + 1
+        if child >= size:
             break
-        keys[i], keys[smallest] = keys[smallest], keys[i]
-        vals[i], vals[smallest] = vals[smallest], vals[i]
-        i = smallest
-    return key, val, size
+        if child + 1 < size and heap[child + 1, 0] < heap[child, 0]:
+            child += 1
+        if not heap[child, 0] < last_key:
+            break
+        heap[i, 0], heap[i, 1] = heap[child, 0], heap[child, 1]
+        i = child
+    heap[i, 0], heap[i, 1] = last_key, last_val
+    return key, np.int64(val), size
 
 
 @numba.njit(cache=True)
@@ -118,13 +121,11 @@ def _grown_stack(stack):
 
 
 @numba.njit(cache=True)
-def _grown(keys, vals):
-    """The heap's arrays at twice the capacity (it grows with the search, not the lattice)."""
-    bigger_keys = np.empty(2 * keys.shape[0])
-    bigger_vals = np.empty(2 * vals.shape[0], dtype=np.int64)
-    bigger_keys[: keys.shape[0]] = keys
-    bigger_vals[: vals.shape[0]] = vals
-    return bigger_keys, bigger_vals
+def _grown(heap):
+    """The heap at twice the capacity (it grows with the search, not the lattice)."""
+    bigger = np.empty((2 * heap.shape[0], 2))
+    bigger[: heap.shape[0]] = heap
+    return bigger
 
 
 @numba.njit(cache=True)
@@ -136,8 +137,7 @@ def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_ra
     nt, ny, nx = free.shape
     plane = ny * nx
     dist = np.full((nt, ny, nx), np.inf, dtype=np.float32)
-    keys = np.empty(1 << 14)
-    vals = np.empty(1 << 14, dtype=np.int64)
+    heap = np.empty((1 << 14, 2))
     size = 0
     for t in range(nt):
         for iy in range(ny):
@@ -145,9 +145,9 @@ def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_ra
                 px, py = x0 + ix * step, y0 + iy * step
                 if free[t, iy, ix] and (px - goal_x) ** 2 + (py - goal_y) ** 2 <= goal_radius * goal_radius:
                     dist[t, iy, ix] = 0.0
-                    if size >= keys.shape[0]:
-                        keys, vals = _grown(keys, vals)
-                    size = _push(keys, vals, size, 0.0, t * plane + iy * nx + ix)
+                    if size >= heap.shape[0]:
+                        heap = _grown(heap)
+                    size = _push(heap, size, 0.0, t * plane + iy * nx + ix)
     moves = 10 if nt > 1 else 8
     costs = np.array(
         [
@@ -164,7 +164,7 @@ def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_ra
         ]
     )
     while size > 0:
-        d, cur, size = _pop(keys, vals, size)
+        d, cur, size = _pop(heap, size)
         t, iy, ix = cur // plane, (cur // nx) % ny, cur % nx
         if d > dist[t, iy, ix]:
             continue
@@ -175,9 +175,9 @@ def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_ra
             nd = np.float32(d + costs[k])  # the key is the stored value, so the pop test above is exact
             if nd < dist[jt, jy, jx]:
                 dist[jt, jy, jx] = nd
-                if size >= keys.shape[0]:
-                    keys, vals = _grown(keys, vals)
-                size = _push(keys, vals, size, nd, jt * plane + jy * nx + jx)
+                if size >= heap.shape[0]:
+                    heap = _grown(heap)
+                size = _push(heap, size, nd, jt * plane + jy * nx + jx)
     return dist
 
 
@@ -200,8 +200,7 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
     if min(g.shape[0], move.shape[0], stamp.shape[0]) < ka * kb * layer:
         raise ValueError("astar: the workspace's arrays are smaller than the state space")
     seen, done = np.uint16(2 * epoch), np.uint16(2 * epoch + 1)
-    keys = np.empty(1 << 16)
-    vals = np.empty(1 << 16, dtype=np.int64)
+    heap = np.empty((1 << 16, 2))
     empty = np.empty(0, dtype=np.int64)
     t0, y0i, x0i, a0, b0 = start
     if not (modes_a[a0, t0, y0i, x0i] and modes_b[b0, t0, y0i, x0i] and allowed[a0, b0]):
@@ -211,14 +210,14 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
         return empty
     s = ((a0 * kb + b0) * nt + t0) * plane + y0i * nx + x0i
     g[s], move[s], stamp[s] = 0.0, _START, seen
-    size = _push(keys, vals, 0, h0, s)
+    size = _push(heap, 0, h0, s)
     weight = 1.0 + _TIE
     diagonal = step * 1.41421356
     costs = np.array(
         [step, step, step, step, diagonal, diagonal, diagonal, diagonal, yaw_radius * yaw_step, yaw_radius * yaw_step, 0.0, 0.0, 0.0, 0.0]
     )
     while size > 0:
-        _, cur, size = _pop(keys, vals, size)
+        _, cur, size = _pop(heap, size)
         if stamp[cur] == done:
             continue
         stamp[cur] = done
@@ -248,9 +247,9 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
             cand = g[cur] + cost
             if stamp[nxt] != seen or cand < g[nxt]:
                 g[nxt], move[nxt], stamp[nxt] = cand, k, seen
-                if size >= keys.shape[0]:
-                    keys, vals = _grown(keys, vals)
-                size = _push(keys, vals, size, cand + h * weight, nxt)
+                if size >= heap.shape[0]:
+                    heap = _grown(heap)
+                size = _push(heap, size, cand + h * weight, nxt)
     return empty
 
 
