@@ -2,7 +2,8 @@
 
 A synthetic scenario with m candidates (default 450, the generalization split's largest)
 on 15 handles of a 24-vertex outline, and a 224 x 224 map: one `rank` call encodes the
-map, embeds every candidate in both networks, forms A and orders all unordered pairs.
+map, embeds every candidate in both networks, forms A and orders the unordered pairs (the
+best ranking.ORDERED_FIRST of them; the rest when first read, timed apart as the full order).
 Weights do not change the cost, so the default model is untrained unless --model names a
 checkpoint. Prints one JSON object: median and p90 of the whole call, and its parts (map
 encoding alone, ranking A alone; the rest is the embedding networks), the whole call
@@ -79,6 +80,7 @@ def main():
         encode, encode_cpu = timed(lambda: model.map_features(image), args.repeats)
         A = model.affinity(image, V, G, handle).numpy()
     ordering, ordering_cpu = timed(lambda: ranked_pairs(A), args.repeats)
+    full_order, _ = timed(lambda: ranked_pairs(A)[-1], args.repeats)
     triples, triples_cpu = timed(lambda: ranked_triples(A, 5), args.repeats)
     enumeration, _ = timed(lambda: every_triple(A), max(args.repeats // 10, 1))
     median = lambda x: float(np.median(x))  # noqa: E731
@@ -97,6 +99,7 @@ def main():
                 "map_encoding_cpu_seconds_median": median(encode_cpu),
                 "ranking_seconds_median": median(ordering),
                 "ranking_cpu_seconds_median": median(ordering_cpu),
+                "full_order_seconds_median": median(full_order),
                 "triples_top5_seconds_median": median(triples),
                 "triples_top5_cpu_seconds_median": median(triples_cpu),
                 "triples_enumeration_seconds_median": median(enumeration),

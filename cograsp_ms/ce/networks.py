@@ -113,6 +113,15 @@ def normalised_map(image: torch.Tensor, size: int) -> torch.Tensor:
     return (x - torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1)) / torch.tensor(IMAGENET_STD).view(1, 3, 1, 1)
 
 
+class ChannelsLastMaxPool(nn.MaxPool2d):
+    """ResNet18's stem pooling on a channels-last copy of its input: the same maxima (and
+    gradients), but PyTorch's CPU kernel is vectorised over channels there, 7 -> 2 ms at
+    224 x 224 on one core, about a tenth of the map encoding."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return super().forward(x.contiguous(memory_format=torch.channels_last)).contiguous()
+
+
 def resnet18_backbone(c: CEConfig, load_weights: bool = True) -> nn.Module:
     """torchvision's ResNet18 (weights=None: nothing is downloaded) up to its 512-d pooled
     features; frozen with the weights of `map_encoder_weights` (a ResNet18 state dict) if
@@ -128,6 +137,7 @@ def resnet18_backbone(c: CEConfig, load_weights: bool = True) -> nn.Module:
                 f"--map-encoder-weights {path}: not a torchvision ResNet18 state dict ({type(err).__name__}: {str(err)[:200]})"
             ) from None
     net.fc = nn.Identity()
+    net.maxpool = ChannelsLastMaxPool(net.maxpool.kernel_size, net.maxpool.stride, net.maxpool.padding)
     if frozen:
         net.requires_grad_(False)
     return net

@@ -32,31 +32,67 @@ def pair_scores(A, score: str = "mean") -> tuple[np.ndarray, np.ndarray, np.ndar
 
 def best_first(s: np.ndarray) -> np.ndarray:
     """The order of scores `s` from the highest, ties in index order: what a stable sort
-    gives, by the (several times faster) unstable one when no two scores are equal."""
+    gives, by the (several times faster) unstable one, then each run of equal scores put
+    back in index order (float32 sums do collide: 87 of 94,500 pairs at m = 450)."""
     order = np.argsort(-s)
     ranked = s[order]
-    if len(s) > 1 and not (ranked[1:] != ranked[:-1]).all():
-        return np.argsort(-s, kind="stable")
+    tied = np.flatnonzero(ranked[1:] == ranked[:-1])
+    if len(tied):
+        at = np.union1d(tied, tied + 1)  # the positions of every run, in rank order
+        order[at] = order[at][np.lexsort((order[at], -ranked[at]))]
     return order
+
+
+ORDERED_FIRST = 1024
+"""Pairs a ranking orders when it is made; the rest are ordered when one of them is first
+read (a caller mostly stops within the first few, and ordering all 94,500 pairs of m = 450
+costs about 7 ms more than the best 1024)."""
+
+
+def oriented_best(A: np.ndarray, i: np.ndarray, j: np.ndarray, s: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """(centres, contexts) of the best k of the pairs (i, j) scored s, best first."""
+    if k < len(s):
+        keep = s >= -np.partition(-s, k - 1)[k - 1]  # every pair tied with the k-th stays, so ties break by index below
+        i, j, s = i[keep], j[keep], s[keep]
+    order = best_first(s)[:k]  # pairs come in (i, j) order, so ties go to the smaller indices
+    i, j = i[order], j[order]
+    flip = A[i, j] < A[j, i]
+    return np.where(flip, j, i), np.where(flip, i, j)
 
 
 class RankedPairs(Sequence):
     """Pairs (centre, context), best first, as ranked_pairs orders them; a pair becomes a
-    tuple only when it is read (a caller mostly reads the first few of m^2 / 2)."""
+    tuple only when it is read, and the pairs past the first ORDERED_FIRST are ordered only
+    when one of them is (a caller mostly reads the first few of m^2 / 2)."""
 
-    def __init__(self, first: np.ndarray, second: np.ndarray):
-        self._first, self._second = first, second
+    def __init__(self, A: np.ndarray, i: np.ndarray, j: np.ndarray, s: np.ndarray, k: int | None):
+        self._scored = A, i, j, s
+        self._len = len(s) if k is None else min(k, len(s))
+        self._first, self._second = oriented_best(*self._scored, min(self._len, ORDERED_FIRST))
+
+    def _ordered(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        """(centres, contexts), ordered at least up to the n-th pair."""
+        if n > len(self._first):
+            self._first, self._second = oriented_best(*self._scored, self._len)
+        return self._first, self._second
 
     def __len__(self) -> int:
-        return len(self._first)
+        return self._len
 
     def __getitem__(self, k):
         if isinstance(k, slice):
-            return list(zip(self._first[k].tolist(), self._second[k].tolist()))
-        return int(self._first[k]), int(self._second[k])
+            read = range(*k.indices(self._len))
+            first, second = self._ordered(max(read[0], read[-1]) + 1 if read else 0)
+            return list(zip(first[k].tolist(), second[k].tolist()))
+        first, second = self._ordered(k + 1 if k >= 0 else self._len)
+        return int(first[k]), int(second[k])
 
     def __iter__(self):
-        return zip(self._first.tolist(), self._second.tolist())
+        n = len(self._first)
+        yield from zip(self._first.tolist(), self._second.tolist())
+        if n < self._len:
+            first, second = self._ordered(self._len)
+            yield from zip(first[n:].tolist(), second[n:].tolist())
 
     def __eq__(self, other) -> bool:
         return isinstance(other, Sequence) and list(self) == list(other)
@@ -67,14 +103,7 @@ class RankedPairs(Sequence):
 
 def ranked_pairs(A, k: int | None = None, score: str = "mean") -> RankedPairs:
     A = np.asarray(A, dtype=float)
-    i, j, s = pair_scores(A, score)
-    if k is not None and k < len(s):
-        keep = s >= -np.partition(-s, k - 1)[k - 1]  # every pair tied with the k-th stays, so ties break by index below
-        i, j, s = i[keep], j[keep], s[keep]
-    order = best_first(s)[:k]  # pairs come in (i, j) order, so ties go to the smaller indices
-    i, j = i[order], j[order]
-    flip = A[i, j] < A[j, i]
-    return RankedPairs(np.where(flip, j, i), np.where(flip, i, j))
+    return RankedPairs(A, *pair_scores(A, score), k)
 
 
 def rank(model, image: torch.Tensor, V: torch.Tensor, G: torch.Tensor, handle: torch.Tensor, k: int | None = None) -> RankedPairs:
