@@ -634,6 +634,10 @@ class TransportPlanner:
         free, stack_a = self.space.object_free, self._stack(i, chain)
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):
+            # after a repair, ask the flood first: a search that finds nothing orders the
+            # whole region it can reach through its heap (on a fallback lattice 2 s a pair)
+            if blocked and not self._flood(i, j, chain, allowed, cell, False, (None, stack_b)):
+                return None, reason
             states = self._search(i, j, chain, allowed, cell, stack_b=stack_b)
             if len(states) == 0:
                 return None, reason
