@@ -40,6 +40,21 @@ def test_ranked_triples_are_the_exact_top_k_of_every_triple(m, handles):
             assert ranked_triples(A, k) == [tuple(int(v) for v in triples[n]) for n in order[:k]]
 
 
+def test_ranked_triples_are_exact_at_m_150_scored_like_a_trained_model():
+    """15 handles on a ring, opposite ones scored high as the bundled model scores them (many
+    pairs score high, few triples do, so the handle bound screens most pairs out), in float32
+    as the model gives A, in whole numbers so that sums are exact and ties straddle the k-th."""
+    rng = np.random.default_rng(0)
+    handle = np.arange(150) % 15
+    angle = 2 * np.pi * handle / 15
+    A = np.round(10 * (0.3 * rng.normal(size=(150, 150)) - np.cos(angle[:, None] - angle[None, :]))).astype(np.float32)
+    A[handle[:, None] == handle[None, :]] = -np.inf
+    triples, score = every_triple(A)
+    order = np.lexsort((*triples.T[::-1], -score))
+    for k in (1, 5, 50):
+        assert ranked_triples(A, k) == [tuple(t) for t in triples[order[:k]].tolist()]
+
+
 def test_a_triple_scores_the_mean_of_its_centres_n_robot_affinities():
     """Paper Sec. III-E: A(c, {j, k}) = (A[c, j] + A[c, k]) / 2; a triple is scored by the
     mean over its three choices of centre."""
