@@ -114,17 +114,11 @@ def _pop(heap, size):
 
 
 @numba.njit(cache=True)
-def _grown_stack(stack):
-    bigger = np.empty(2 * stack.shape[0], dtype=np.int64)
-    bigger[: stack.shape[0]] = stack
-    return bigger
-
-
-@numba.njit(cache=True)
-def _grown(heap):
-    """The heap at twice the capacity (it grows with the search, not the lattice)."""
-    bigger = np.empty((2 * heap.shape[0], 2))
-    bigger[: heap.shape[0]] = heap
+def _grown(a):
+    """A heap or a flood's stack at twice the capacity (they grow with the search, not the
+    lattice)."""
+    bigger = np.empty((2 * a.shape[0],) + a.shape[1:], dtype=a.dtype)
+    bigger[: a.shape[0]] = a
     return bigger
 
 
@@ -306,7 +300,7 @@ def reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, stamp, epoch):
             found[m], found_h[m] = nxt, h
             n += 1
         if size + n > stack.shape[0]:
-            stack = _grown_stack(stack)
+            stack = _grown(stack)
         for m in range(n):
             stack[size] = found[m]
             size += 1
