@@ -441,7 +441,7 @@ def test_an_encoder_that_saw_held_out_maps_is_refused_in_one_line(smoke_file, tm
     encoder = tmp_path / "encoder.pt"
     pretrain(smoke_file, encoder, PretrainConfig(epochs=1, batch_size=2, map_size=64, raster_size=16, split_seed=3, protocol="paper", threads=1))
     small = {**TINY, "map_size": 64, "epochs": 1, "map_encoder_weights": str(encoder), "protocol": "paper"}
-    with pytest.raises(ValueError, match="encoder.pt: pretrained on maps this run holds out"):
+    with pytest.raises(ValueError, match="encoder.pt: trained on scenarios this run holds out"):
         train(smoke_file, tmp_path / "run0", CEConfig(**small, split_seed=0))
     assert not (tmp_path / "run0").exists()
     train(smoke_file, tmp_path / "run3", CEConfig(**small, split_seed=3))
@@ -466,8 +466,50 @@ def test_an_encoder_that_saw_held_out_maps_is_refused_in_one_line(smoke_file, tm
     done = subprocess.run(cli, capture_output=True, text=True, timeout=300)
     assert done.returncode == 2 and len(done.stderr.strip().splitlines()) == 1 and "encoder.pt" in done.stderr
     (tmp_path / "encoder.pt.json").unlink()
-    with pytest.raises(ValueError, match="encoder.pt: no encoder.pt.json beside it"):
+    with pytest.raises(ValueError, match="encoder.pt: no record of the scenarios it learnt from"):
         train(smoke_file, tmp_path / "run4", CEConfig(**small, split_seed=3))
+
+
+def test_a_run_started_from_a_checkpoint_keeps_its_weights_and_what_it_saw(toy_run, smoke_file, tmp_path):
+    """--init: the run starts from the checkpoint's weights (a learning rate too small to
+    move them leaves them there) and records what the checkpoint saw beside its own training
+    and validation parts. A checkpoint with no record, one that saw this run's held-out part
+    and one of another architecture are refused before anything is written; the command
+    line takes the checkpoint's architecture."""
+    import shutil
+    import subprocess
+    import sys
+    from dataclasses import replace
+
+    from cograsp_ms.dataset.identity import dataset_identities, split_identities
+    from cograsp_ms.dataset.splits import load_split
+    from cograsp_ms.provenance import file_sha256
+
+    start = tmp_path / "toy.pt"
+    shutil.copy(toy_run[0] / "model.pt", start)
+    config = CEConfig(**TINY, epochs=1, lr=1e-12, split_seed=3, protocol="paper", init=str(start))
+    with pytest.raises(ValueError, match="toy.pt: no record of the scenarios it learnt from"):
+        train(smoke_file, tmp_path / "unrecorded", config)
+    hall = split_identities(load_split("teams"))[0]
+    (tmp_path / "toy.pt.json").write_text(json.dumps({"trained_on": [hall.to_list()]}))
+    train(smoke_file, tmp_path / "tuned", config)
+    tuned, toy = read_checkpoint(tmp_path / "tuned" / "model.pt"), read_checkpoint(start)["model"]
+    assert all(torch.allclose(tuned["model"][k], v, atol=1e-6) for k, v in toy.items())
+    fresh = CEModel(replace(config, init=None)).state_dict()
+    assert not torch.allclose(fresh["centre.out.0.weight"], toy["centre.out.0.weight"], atol=1e-3)  # trained: not a fresh start
+    smoke = {tuple(i.to_list()) for i in dataset_identities(smoke_file)}  # paper seed 3 trains on 3 and validates on 1
+    assert set(map(tuple, tuned["info"]["seen"])) == smoke | {tuple(hall.to_list())}
+    assert tuned["config"].init == str(start) and tuned["info"]["init_sha256"] == file_sha256(start)
+    with pytest.raises(ValueError, match="model.pt: trained on scenarios this run holds out"):
+        train(smoke_file, tmp_path / "again", replace(config, init=str(tmp_path / "tuned" / "model.pt")))
+    with pytest.raises(CheckpointError, match="toy.pt: its map_size is 32, this run's 64"):
+        train(smoke_file, tmp_path / "wider", replace(config, map_size=64))
+    assert not {"unrecorded", "again", "wider"} & {p.name for p in tmp_path.iterdir()}
+    cli = [sys.executable, "-m", "cograsp_ms.cli", "train", "--data", str(smoke_file), "--out", str(tmp_path / "cli"), "--init", str(start)]
+    done = subprocess.run([*cli, "--epochs", "1", "--protocol", "paper", "--split-seed", "3", "--json"], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    run = json.loads((tmp_path / "cli" / "run.json").read_text())["config"]
+    assert run["init"] == str(start) and {k: run[k] for k in TINY if k != "threads"} == {k: v for k, v in TINY.items() if k != "threads"}
 
 
 def test_version_1_checkpoints_read_as_the_paper_protocol():
@@ -475,7 +517,7 @@ def test_version_1_checkpoints_read_as_the_paper_protocol():
 
     shipped = Path(__file__).resolve().parents[1] / "assets" / "models" / "ce_train_quarter.pt"
     payload = read_checkpoint(shipped)
-    assert payload["version"] == 1 and payload["config"].protocol == "paper"
+    assert payload["version"] == 1 and payload["config"].protocol == "paper" and payload["config"].init is None
 
 
 def test_every_number_and_string_of_the_config_has_a_train_flag():

@@ -215,7 +215,8 @@ def test_an_exported_map_encoder_gives_the_checkpoints_features_and_names_what_i
     from cograsp_ms.ce.checkpoint import load_model
     from cograsp_ms.ce.config import CEConfig
     from cograsp_ms.ce.networks import CEModel
-    from cograsp_ms.ce.pretrain import check_encoder, export_encoder
+    from cograsp_ms.ce.pretrain import export_encoder
+    from cograsp_ms.ce.seen import check_unseen, seen_identities
     from cograsp_ms.dataset.identity import split_identities
     from cograsp_ms.errors import InputError
 
@@ -225,6 +226,7 @@ def test_an_exported_map_encoder_gives_the_checkpoints_features_and_names_what_i
     fresh = CEModel(CEConfig(map_encoder_weights=str(tmp_path / "encoder.pt"))).eval()
     image = torch.rand(3, 224, 224, generator=torch.Generator().manual_seed(0))
     assert torch.allclose(fresh.map_features(image), bundled.eval().map_features(image), atol=1e-3)
-    check_encoder(tmp_path / "encoder.pt", split_identities(load_split("teams")), "twin-free")  # never saw a hall
-    with pytest.raises(InputError, match="pretrained on maps this run holds out"):
-        check_encoder(tmp_path / "encoder.pt", split_identities(seen)[:1], "twin-free")
+    recorded = seen_identities(tmp_path / "encoder.pt", "--map-encoder-weights")
+    check_unseen(recorded, split_identities(load_split("teams")), "twin-free", "encoder.pt", "--map-encoder-weights")  # never saw a hall
+    with pytest.raises(InputError, match="encoder.pt: trained on scenarios this run holds out"):
+        check_unseen(recorded, split_identities(seen)[:1], "twin-free", "encoder.pt", "--map-encoder-weights")

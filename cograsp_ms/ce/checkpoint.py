@@ -17,16 +17,20 @@ from pathlib import Path
 
 import torch
 
-from cograsp_ms.ce.config import CEConfig, ConfigError
+from cograsp_ms.ce.config import ARCHITECTURE, CEConfig, ConfigError
 from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import provenance
 from cograsp_ms.writing import atomic_output
 
 FORMAT = "cograsp-ce-checkpoint"
-VERSION = 2
-"""2: the configuration names its split protocol and `info["split"]` holds the split's
+VERSION = 3
+"""3: the configuration names the checkpoint a run started from (`init`) and `info["seen"]`
+records what the weights learnt from (seen.py); version 2 runs all started from scratch.
+2: the configuration names its split protocol and `info["split"]` holds the split's
 indices. Version 1 checkpoints predate protocols: they were split the `paper` way."""
+EARLIER = {1: {"protocol": "paper", "init": None}, 2: {"init": None}}
+"""The fields a configuration of an earlier version lacks, with the value they had then."""
 
 
 class CheckpointError(InputError):
@@ -68,10 +72,10 @@ def read_checkpoint(path: str | Path) -> dict:
         raise CheckpointError(f"{path}: not a readable CE checkpoint ({type(err).__name__}: {first_sentence(str(err))})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a CE checkpoint (no format tag {FORMAT!r})")
-    if payload.get("version") == 1 and isinstance(payload.get("config"), dict):
-        payload["config"] = {**payload["config"], "protocol": "paper"}
+    if payload.get("version") in EARLIER and isinstance(payload.get("config"), dict):
+        payload["config"] = {**payload["config"], **EARLIER[payload["version"]]}
     elif payload.get("version") != VERSION:
-        raise CheckpointError(f"{path}: CE checkpoint version {payload.get('version')!r}, this code reads versions 1 and {VERSION}")
+        raise CheckpointError(f"{path}: CE checkpoint version {payload.get('version')!r}, this code reads versions 1 to {VERSION}")
     try:
         payload["config"] = CEConfig.from_dict(payload.get("config"))
     except (ConfigError, TypeError) as err:
@@ -92,11 +96,29 @@ def load_model(path: str | Path) -> tuple[CEModel, dict]:
     """(model in eval mode, checkpoint dict)."""
     payload = read_checkpoint(path)
     model = CEModel(payload["config"], load_weights=False)
+    _fill(model, payload, str(path))
+    return model.eval(), payload
+
+
+def _fill(model: CEModel, payload: dict, name: str) -> None:
     try:
         model.load_state_dict(payload["model"])
     except (RuntimeError, KeyError, TypeError, AttributeError) as err:
-        raise CheckpointError(f"{path}: its weights do not fit this code's CE model ({first_sentence(str(err), 300)})") from None
-    return model.eval(), payload
+        raise CheckpointError(f"{name}: its weights do not fit this code's CE model ({first_sentence(str(err), 300)})") from None
+
+
+def load_init(model: CEModel, path: str | Path) -> None:
+    """Start `model` from the weights of checkpoint `path` (a run's `init`), which must have
+    the model's architecture."""
+    payload = read_checkpoint(path)
+    config = payload["config"]
+    differ = next((f for f in ARCHITECTURE if getattr(config, f) != getattr(model.config, f)), None)
+    if differ is not None:
+        raise CheckpointError(
+            f"--init {path}: its {differ} is {getattr(config, differ)!r}, this run's {getattr(model.config, differ)!r}; "
+            "a run starts only from a checkpoint of its own architecture"
+        )
+    _fill(model, payload, f"--init {path}")
 
 
 def export_half(source: str | Path, out: str | Path) -> dict:

@@ -1,5 +1,5 @@
 """The CE model's subcommands of `cograsp`: `train`, `pretrain-map`, `evaluate-model`,
-`held-out`, `export-model` and `export-encoder`
+`held-out`, `export-model`, `export-encoder` and `record-seen`
 (parsers and handlers; cograsp_ms/cli.py adds them beside the others)."""
 
 from __future__ import annotations
@@ -21,6 +21,12 @@ def add_parsers(sub, add_output) -> None:
         "--map-encoder", choices=("frozen", "scratch"), default=None, help="frozen ResNet18 conv blocks (paper; default) or trained end to end"
     )
     train.add_argument("--map-encoder-weights", default=None, help="torchvision ResNet18 state dict for the frozen encoder")
+    train.add_argument(
+        "--init",
+        default=None,
+        metavar="CHECKPOINT",
+        help="fine-tune: start from this CE checkpoint's weights (its architecture is taken; what it learnt from must not be held out here)",
+    )
     train.add_argument("--threads", type=positive_int, default=None, help="torch threads (part of what makes a run reproducible; default 1)")
     train.add_argument(
         "--config", default=None, metavar="FILE.json", help="CEConfig fields as JSON (any subset, or a run.json); the flags above win over it"
@@ -73,8 +79,13 @@ def add_parsers(sub, add_output) -> None:
     add_output(encoder, "--out", required=True, help="ResNet18 state dict to write (its record beside it, OUT.json)")
     encoder.set_defaults(handler=_export_encoder)
 
+    record = sub.add_parser("record-seen", help="write the record of what weights learnt from (WEIGHTS.json), naming a whole split as seen")
+    record.add_argument("--weights", required=True, help="a CE checkpoint or encoder weights with no record of their own")
+    record.add_argument("--seen-split", required=True, help="a split covering every scenario the weights (and what they started from) learnt from")
+    record.set_defaults(handler=_record_seen)
 
-TRAIN_FLAGS = ("epochs", "seed", "split_seed", "split_fractions", "protocol", "map_encoder", "map_encoder_weights", "threads")
+
+TRAIN_FLAGS = ("epochs", "seed", "split_seed", "split_fractions", "protocol", "map_encoder", "map_encoder_weights", "init", "threads")
 """CEConfig fields with a flag of their own above; `_add_config_fields` gives the others one."""
 
 
@@ -183,6 +194,8 @@ def _train(args) -> dict:
     from cograsp_ms.ce.train import EpochBars, train
 
     base = CEConfig() if args.config is None else _from_file(CEConfig(), args.config)
+    if args.init is not None:  # the networks' shape is the checkpoint's; flags can still name it (and are then checked against it)
+        base = replace(base, map_encoder_weights=None, **architecture(args.init))
     config = _checked_config(base, _config_overrides(args))
     with terminal_progress(args.json, lambda: EpochBars(config.epochs)) as bars:
         summary = train(args.data, args.out, config, progress=bars)
@@ -250,6 +263,30 @@ def _export_encoder(args) -> dict:
     summary = export_encoder(args.model, args.out, load_split(args.seen_split))
     if not args.json:
         print(f"wrote {summary['out']} (seen: the {summary['seen_scenarios']} scenarios of split {summary['seen_split']})")
+    return summary
+
+
+def architecture(checkpoint: str) -> dict:
+    """The ARCHITECTURE fields of a checkpoint's configuration."""
+    from cograsp_ms.ce.checkpoint import read_checkpoint
+    from cograsp_ms.ce.config import ARCHITECTURE
+
+    config = read_checkpoint(checkpoint)["config"]
+    return {name: getattr(config, name) for name in ARCHITECTURE}
+
+
+def _record_seen(args) -> dict:
+    from pathlib import Path
+
+    from cograsp_ms.ce.seen import write_split_record
+    from cograsp_ms.dataset.splits import load_split
+    from cograsp_ms.errors import InputError
+
+    if not Path(args.weights).is_file():
+        raise InputError(f"--weights {args.weights}: file not found")
+    summary = write_split_record(args.weights, load_split(args.seen_split))
+    if not args.json:
+        print(f"wrote {args.weights}.json (seen: the {summary['seen_scenarios']} scenarios of split {summary['seen_split']})")
     return summary
 
 

@@ -15,6 +15,20 @@ from cograsp_ms.ce.protocols import PROTOCOLS
 from cograsp_ms.errors import InputError
 
 MAP_ENCODERS = ("frozen", "scratch")
+ARCHITECTURE = (
+    "embed_dim",
+    "element_hidden",
+    "element_dim",
+    "set_hidden",
+    "map_dim",
+    "candidate_dim",
+    "context_hidden",
+    "head_hidden",
+    "head_layers",
+    "map_size",
+    "map_encoder",
+)
+"""The fields that shape the networks: a run started from a checkpoint (`init`) shares them."""
 CONTEXT_SETS = ("all", "sampled")
 
 
@@ -79,6 +93,10 @@ class CEConfig(_Strict):
     """"frozen": ResNet18 conv blocks frozen (paper), weights from `map_encoder_weights` or
     random if None; "scratch": trained end to end."""
     map_encoder_weights: str | None = None
+    init: str | None = None
+    """A CE checkpoint to start from (fine-tuning): its weights, map encoder included, replace
+    the initialisation; its ARCHITECTURE fields must be this config's. What it learnt from
+    counts as seen by this run (seen.py)."""
     context_set: str = "all"
     """G_context in training: "all" runs the context network over the whole G (as inference
     does) and scores the sampled DC and N rows; "sampled" runs it over each centre's DC and N."""
@@ -111,6 +129,8 @@ class CEConfig(_Strict):
             raise ConfigError(f"map_encoder: expected one of {MAP_ENCODERS}, got {self.map_encoder!r}")
         if self.map_encoder == "scratch" and self.map_encoder_weights is not None:
             raise ConfigError("map_encoder_weights: only a frozen map encoder loads weights")
+        if self.init is not None and self.map_encoder_weights is not None:
+            raise ConfigError("map_encoder_weights: a run with init takes its map encoder from that checkpoint; leave it unset")
         if self.context_set not in CONTEXT_SETS:
             raise ConfigError(f"context_set: expected one of {CONTEXT_SETS}, got {self.context_set!r}")
 

@@ -16,7 +16,6 @@ model, with a JSON sidecar (configuration, dataset hash, losses, IoU on validati
 
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -29,8 +28,7 @@ from torch import nn
 from cograsp_ms.ce.config import PretrainConfig
 from cograsp_ms.ce.data import dataset_sha256, split_indices
 from cograsp_ms.ce.networks import normalised_map
-from cograsp_ms.ce.protocols import forbidden_in_training
-from cograsp_ms.dataset.identity import Identity, split_identities
+from cograsp_ms.ce.seen import sidecar, write_split_record
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import provenance
 from cograsp_ms.scenario import Scenario
@@ -134,8 +132,8 @@ def export_encoder(model_path: str | Path, out_path: str | Path, seen_split) -> 
     """The frozen ResNet18 of a CE checkpoint as encoder weights for another run
     (`--map-encoder-weights`: e.g. a three-robot model on the two-robot model's map
     features), with a record naming every scenario of `seen_split` as seen: a superset of
-    the maps the encoder and the checkpoint learned from, so `check_encoder` refuses it for
-    a run that holds out any of them."""
+    the maps the encoder and the checkpoint learned from, so a run that holds out any of
+    them refuses it (seen.py)."""
     from cograsp_ms.ce.checkpoint import load_model
 
     model, checkpoint = load_model(model_path)
@@ -147,41 +145,8 @@ def export_encoder(model_path: str | Path, out_path: str | Path, seen_split) -> 
     out_path = Path(out_path)
     with atomic_output(out_path) as tmp:
         torch.save(weights, tmp)
-    summary = {"out": str(out_path), "from": str(model_path), "seen_split": seen_split.name, "seen_scenarios": len(seen_split.scenarios)}
-    record = {**summary, "seen_split_sha256": seen_split.sha256, "trained_on": [i.to_list() for i in split_identities(seen_split)]}
-    write_json_atomic(sidecar(out_path), {**record, "checkpoint_data_sha256": checkpoint.get("data_sha256"), "provenance": provenance()})
-    return summary
-
-
-def sidecar(weights: str | Path) -> Path:
-    """The JSON beside an encoder's weights: its configuration and the maps it learned from."""
-    weights = Path(weights)
-    return weights.with_name(weights.name + ".json")
-
-
-def check_encoder(weights: str | Path, held_out: list[Identity], protocol: str) -> None:
-    """Refuse a pretrained encoder that saw a scenario this run holds out (or, under the
-    protocol's rule, a twin, yaw neighbour or table of one): its maps are recorded by
-    identity in the sidecar, so encoders pretrained on another dataset are checked too.
-    Weights without a record are refused, as nothing says what they saw."""
-    record = sidecar(weights)
-    try:
-        seen = [Identity.from_list(v) for v in json.loads(record.read_text())["trained_on"]]
-    except FileNotFoundError:
-        raise InputError(
-            f"--map-encoder-weights {weights}: no {record.name} beside it recording the maps it was trained on, so it may have "
-            'seen this run\'s held-out scenarios; pretrain it with `cograsp pretrain-map`, or write {"trained_on": []} there '
-            "for weights that never saw these scenes"
-        ) from None
-    except (OSError, ValueError, KeyError, TypeError) as err:
-        raise InputError(f"--map-encoder-weights {weights}: {record.name} is not a readable encoder record ({type(err).__name__}: {err})") from None
-    leaked = next((s for s in seen if forbidden_in_training(s, held_out, protocol)), None)
-    if leaked is not None:
-        raise InputError(
-            f"--map-encoder-weights {weights}: pretrained on maps this run holds out under --protocol {protocol} "
-            f"(e.g. table {leaked.table} at yaw {leaked.yaw:.4f} rad of scene {leaked.scene[:12]}…); "
-            "pretrain it on this run's split (same --protocol and --split-seed)"
-        )
+    record = write_split_record(out_path, seen_split, **{"from": str(model_path), "checkpoint_data_sha256": checkpoint.get("data_sha256")})
+    return {"out": str(out_path), "from": str(model_path), "seen_split": record["seen_split"], "seen_scenarios": record["seen_scenarios"]}
 
 
 @torch.no_grad()

@@ -33,13 +33,13 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cograsp_ms.ce.checkpoint import CheckpointError, read_checkpoint, save_checkpoint
+from cograsp_ms.ce.checkpoint import CheckpointError, load_init, read_checkpoint, save_checkpoint
 from cograsp_ms.ce.config import CEConfig
 from cograsp_ms.ce.data import TrainingScenario, dataset_sha256, load_scenarios, split_indices
 from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
 from cograsp_ms.ce.metrics import scenario_metrics
 from cograsp_ms.ce.networks import CEModel
-from cograsp_ms.ce.pretrain import check_encoder
+from cograsp_ms.ce.seen import check_unseen, seen_identities, unique
 from cograsp_ms.ce.team_loss import sample_team_contexts, team_context_size, tuple_scores
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import file_sha256, provenance
@@ -53,16 +53,24 @@ TRAINING_STREAM = 0
 def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfig(), progress=None) -> dict:
     """Train on the training part of a dataset file under the config's protocol (validation
     on its validation part) and return the summary {epochs, best_val_loss, best_epoch,
-    threshold, seconds, ...}. The split is stored in every checkpoint; a pretrained map
-    encoder whose training maps include a held-out scenario is refused."""
+    threshold, seconds, ...}. The split is stored in every checkpoint, with every scenario
+    the weights learnt from (`info["seen"]`: training and validation parts, and what the map
+    encoder and the `init` checkpoint saw); weights to start from that saw a held-out
+    scenario are refused (seen.py)."""
     sha = dataset_sha256(data_path)  # first: a file that is not a dataset fails here, with a clear message
     identities, parts = split_indices(data_path, config)
-    if config.map_encoder_weights is not None:
-        check_encoder(config.map_encoder_weights, [identities[k] for k in parts["val"] + parts["test"]], config.protocol)
+    held_out = [identities[k] for k in parts["val"] + parts["test"]]
+    inherited = []
+    for flag, weights in (("--map-encoder-weights", config.map_encoder_weights), ("--init", config.init)):
+        if weights is not None:
+            seen = seen_identities(weights, flag, read_checkpoint(weights) if flag == "--init" else None)
+            check_unseen(seen, held_out, config.protocol, weights, flag)
+            inherited += seen
     info = {
         "data": str(data_path),
         "split_sizes": {k: len(parts[k]) for k in ("train", "val", "test", "buffer")},
         "split": {k: parts[k] for k in ("protocol", "train", "val", "test", "buffer")},
+        "seen": unique([identities[k] for k in parts["train"] + parts["val"]] + inherited),
     }
     return fit(load_scenarios(data_path, parts["train"]), load_scenarios(data_path, parts["val"]), out_dir, config, sha, progress, info)
 
@@ -95,14 +103,19 @@ class _Run:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(config.seed)
             self.model = CEModel(config, load_weights=resume is None)
+        if config.init is not None and resume is None:
+            load_init(self.model, config.init)
         self.optimizer = torch.optim.AdamW(
             [p for p in self.model.parameters() if p.requires_grad], lr=config.lr, weight_decay=config.weight_decay, fused=True
         )
         self.scheduler = torch.optim.lr_scheduler.ReduceLROnPlateau(self.optimizer, mode="min", factor=config.lr_factor, patience=config.lr_patience)
         self.history: list[dict] = []
         self.best = {"val_loss": float("inf"), "epoch": None}
-        weights = config.map_encoder_weights
-        self.info = {**info, "map_encoder_weights_sha256": file_sha256(weights) if weights and resume is None else None}
+        hashes = {
+            f"{name}_sha256": file_sha256(path) if path and resume is None else None
+            for name, path in (("map_encoder_weights", config.map_encoder_weights), ("init", config.init))
+        }
+        self.info = {**info, **hashes}
         if resume is not None:
             self._restore(resume)
         self.features = self._cached_features()
