@@ -354,7 +354,12 @@ def test_train_and_evaluate_on_a_smoke_dataset(smoke_file, tmp_path):
     stored = read_checkpoint(tmp_path / "run" / "model.pt")["info"]["split"]
     assert stored["protocol"] == "paper" and sorted(stored["train"] + stored["val"]) == [0, 1, 2, 3]
     assert run["provenance"]["version"] and "torch" in run["provenance"]["dependencies"]
-    results = evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="all", out_dir=tmp_path / "report")
+    with pytest.raises(ValueError, match="4 of its 4 scenarios .* are in what .*model.pt learnt from"):
+        evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="all")  # it trained on 3, and on the twin of the 4th
+    results = evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="all", out_dir=tmp_path / "report", include_seen=True)
+    assert (
+        results["seen_scenarios"] == 4 and evaluate_model(smoke_file, tmp_path / "run" / "model.pt", split="val")["seen_scenarios"] == 1
+    )  # paper: a twin in training
     keys = {"top1", "top3", "top5", "random_top1", "random_top3", "random_top5", "accuracy", "precision", "recall", "f1", "auc", "threshold"}
     assert keys <= results.keys() and results["scenarios"] == 4 and results["topk_scenarios"] == 2 and results["scenarios_without_feasible"] == 2
     assert 0 <= results["random_top1"] <= results["random_top3"] <= results["random_top5"] <= 1

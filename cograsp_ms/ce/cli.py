@@ -50,6 +50,9 @@ def add_parsers(sub, add_output) -> None:
         default="test",
         help="scenarios to score: the held-out 10 %% / 20 %% of the training split, or all (another dataset)",
     )
+    evaluate.add_argument(
+        "--include-seen", action="store_true", help="with --split all: score a dataset even where the model saw some of its scenarios (not held out)"
+    )
     add_output(evaluate, "--report", folder=True, default=None, help="folder for report.md, roc.png, pr.png and affinity.png")
     evaluate.add_argument(
         "--calibrate-by",
@@ -222,9 +225,17 @@ def _pretrain(args) -> dict:
 def _evaluate(args) -> dict:
     from cograsp_ms.ce.evaluate import evaluate_model
 
-    results = evaluate_model(args.data, args.model, split=args.split, out_dir=args.report, calibrate_by=args.calibrate_by)
+    results = evaluate_model(
+        args.data, args.model, split=args.split, out_dir=args.report, calibrate_by=args.calibrate_by, include_seen=args.include_seen
+    )
     if not args.json:
         from cograsp_ms.stats import format_rate
+
+        seen = results["seen_scenarios"]
+        if seen is None:
+            print(f"{args.model} records nothing of what it learnt from: whether these scenarios are held out is unknown")
+        elif seen:
+            print(f"{seen} of the {results['scenarios']} scenarios (or a twin or yaw neighbour) are in what the model learnt from")
 
         rates = results["intervals"]
         for k in (1, 3, 5):

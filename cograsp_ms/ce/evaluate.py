@@ -13,19 +13,29 @@ from cograsp_ms.ce.checkpoint import CheckpointError, load_model
 from cograsp_ms.ce.data import SPLITS, dataset_sha256, load_scenarios
 from cograsp_ms.ce.held_out import part_indices
 from cograsp_ms.ce.metrics import scenario_metrics
+from cograsp_ms.ce.seen import count_seen, recorded
+from cograsp_ms.dataset.identity import dataset_identities
 from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.errors import InputError
 
 
 def evaluate_model(
-    data_path: str | Path, model_path: str | Path, split: str = "test", out_dir: str | Path | None = None, calibrate_by: str | None = None
+    data_path: str | Path,
+    model_path: str | Path,
+    split: str = "test",
+    out_dir: str | Path | None = None,
+    calibrate_by: str | None = None,
+    include_seen: bool = False,
 ) -> dict:
     """Offline metrics of a checkpoint on a split of a dataset file; with `out_dir`, also the
     markdown report, the ROC plot and an affinity heat-map there. "train", "val" and "test"
     are the checkpoint's own split of its training dataset; any other dataset (e.g. the
     generalization split) is evaluated whole, with split "all". `calibrate_by="object"`
     adds the classification under thresholds calibrated leave-one-object-out
-    (calibration.py), beside the stored one."""
+    (calibration.py), beside the stored one. `seen_scenarios` counts the scored scenarios
+    the model saw (or a twin or yaw neighbour of: seen.py), None where nothing records what
+    it saw; a whole dataset with any is refused unless `include_seen`, as its metrics would
+    not be held out (a checkpoint's own parts are held out as its protocol says)."""
     if split not in SPLITS:
         raise InputError(f"--split: expected one of {SPLITS}, got {split!r}")
     model, checkpoint = load_model(model_path)
@@ -37,8 +47,15 @@ def evaluate_model(
     else:
         indices, protocol = part_indices(data_path, model_path, checkpoint, split, "; evaluate it whole with --split all")
         sha = checkpoint["data_sha256"]  # part_indices checked the file against it
+    seen = _seen(data_path, model_path, checkpoint, indices)
+    if split == "all" and seen and not include_seen:
+        raise InputError(
+            f"--data {data_path}: {seen} of its {len(indices)} scenarios (or a twin or yaw neighbour of each) are in what {model_path} "
+            "learnt from, so its metrics there are not held out; score its held-out part (--split test) or another dataset, "
+            "or pass --include-seen"
+        )
     results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
-    results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path)}
+    results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path), "seen_scenarios": seen}
     if calibrate_by is not None:
         results["calibration"] = _calibrations(data_path, indices, curves["scored"], model.config.tau, calibrate_by)
     if out_dir is not None:
@@ -46,6 +63,18 @@ def evaluate_model(
 
         results["report"] = write_evaluation(results, curves, Path(out_dir))
     return results
+
+
+def _seen(data_path, model_path, checkpoint: dict, indices: list[int]) -> int | None:
+    """How many of the scenarios `indices` the model saw (or a twin or yaw neighbour of). On
+    its own dataset, its training part (its training refused weights to start from that saw
+    a held-out scenario); on another, its record (seen.py), None without one."""
+    identities = dataset_identities(data_path)
+    if dataset_sha256(data_path) == checkpoint["data_sha256"]:
+        seen = [identities[k] for k in part_indices(data_path, model_path, checkpoint, "train")[0]]
+    else:
+        seen = recorded(model_path, checkpoint)
+    return None if seen is None else count_seen(seen, [identities[k] for k in indices])
 
 
 CALIBRATE_BY = ("object",)

@@ -31,25 +31,41 @@ def sidecar(weights: str | Path) -> Path:
     return weights.with_name(weights.name + ".json")
 
 
-def seen_identities(weights: str | Path, flag: str, checkpoint: dict | None = None) -> list[Identity]:
-    """Every scenario `weights` may have learnt from: the record in `checkpoint` (the file
-    read as a CE checkpoint, if it is one) and the one beside the file, together."""
+def recorded(weights: str | Path, checkpoint: dict | None = None) -> list[Identity] | None:
+    """Every scenario `weights` may have learnt from, from the record in `checkpoint` (the
+    file read as a CE checkpoint, if it is one) and the one beside the file together; None
+    where neither exists."""
     record = sidecar(weights)
-    seen = [Identity.from_list(v) for v in (checkpoint or {}).get("info", {}).get("seen", [])]
-    recorded = checkpoint is not None and "seen" in checkpoint.get("info", {})
+    info = (checkpoint or {}).get("info", {})
+    seen = [Identity.from_list(v) for v in info.get("seen", [])]
     try:
         seen += [Identity.from_list(v) for v in json.loads(record.read_text())["trained_on"]]
     except FileNotFoundError:
-        if not recorded:
-            raise InputError(
-                f"{flag} {weights}: no record of the scenarios it learnt from ({'none in the checkpoint, ' if checkpoint else ''}"
-                f"no {record.name} beside it), so it may "
-                f"have seen this run's held-out scenarios; write one with `cograsp record-seen --weights {weights} --seen-split SPLIT` "
-                "naming a split that covers its training data"
-            ) from None
+        return seen if "seen" in info else None
     except (OSError, ValueError, KeyError, TypeError) as err:
-        raise InputError(f"{flag} {weights}: {record.name} is not a readable record of what it saw ({type(err).__name__}: {err})") from None
+        raise InputError(f"{weights}: {record.name} is not a readable record of what it saw ({type(err).__name__}: {err})") from None
     return seen
+
+
+def seen_identities(weights: str | Path, flag: str, checkpoint: dict | None = None) -> list[Identity]:
+    """`recorded`, or a refusal naming the flag where nothing records what the weights saw."""
+    seen = recorded(weights, checkpoint)
+    if seen is None:
+        raise InputError(
+            f"{flag} {weights}: no record of the scenarios it learnt from ({'none in the checkpoint, ' if checkpoint else ''}"
+            f"no {sidecar(weights).name} beside it), so it may have seen this run's held-out scenarios; write one with "
+            f"`cograsp record-seen --weights {weights} --seen-split SPLIT` naming a split that covers its training data"
+        )
+    return seen
+
+
+def count_seen(seen: list[Identity], scenarios: list[Identity]) -> int:
+    """How many of `scenarios` are in `seen`, or a twin or a yaw neighbour of one there (the
+    `twin-free` rule: what weights may have memorised, whatever protocol they trained under)."""
+    by_placement: dict[tuple, list[Identity]] = {}
+    for s in seen:
+        by_placement.setdefault(s.placement, []).append(s)
+    return sum(forbidden_in_training(s, by_placement.get(s.placement, []), "twin-free") for s in scenarios)
 
 
 def check_unseen(seen: list[Identity], held_out: list[Identity], protocol: str, weights: str | Path, flag: str) -> None:
