@@ -502,11 +502,11 @@ def test_a_run_started_from_a_checkpoint_keeps_its_weights_and_what_it_saw(toy_r
     assert all(torch.allclose(tuned["model"][k], v, atol=1e-6) for k, v in toy.items())
     fresh = CEModel(replace(config, init=None)).state_dict()
     assert not torch.allclose(fresh["centre.out.0.weight"], toy["centre.out.0.weight"], atol=1e-3)  # trained: not a fresh start
-    smoke = {tuple(i.to_list()) for i in dataset_identities(smoke_file)}  # paper seed 3 trains on 3 and validates on 1
-    assert set(map(tuple, tuned["info"]["seen"])) == smoke | {tuple(hall.to_list())}
+    smoke = [tuple(i.to_list()) for i in dataset_identities(smoke_file)]  # paper seed 3 trains on 1-3 and validates on 0
+    assert set(map(tuple, tuned["info"]["seen"])) == set(smoke[1:]) | {tuple(hall.to_list())}
     assert tuned["config"].init == str(start) and tuned["info"]["init_sha256"] == file_sha256(start)
-    with pytest.raises(ValueError, match="model.pt: trained on scenarios this run holds out"):
-        train(smoke_file, tmp_path / "again", replace(config, init=str(tmp_path / "tuned" / "model.pt")))
+    with pytest.raises(ValueError, match="model.pt: trained on scenarios this run holds out"):  # seed 0 validates on 3
+        train(smoke_file, tmp_path / "again", replace(config, init=str(tmp_path / "tuned" / "model.pt"), split_seed=0))
     with pytest.raises(CheckpointError, match="toy.pt: its map_size is 32, this run's 64"):
         train(smoke_file, tmp_path / "wider", replace(config, map_size=64))
     assert not {"unrecorded", "again", "wider"} & {p.name for p in tmp_path.iterdir()}

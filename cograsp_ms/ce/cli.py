@@ -82,9 +82,11 @@ def add_parsers(sub, add_output) -> None:
     add_output(encoder, "--out", required=True, help="ResNet18 state dict to write (its record beside it, OUT.json)")
     encoder.set_defaults(handler=_export_encoder)
 
-    record = sub.add_parser("record-seen", help="write the record of what weights learnt from (WEIGHTS.json), naming a whole split as seen")
+    record = sub.add_parser("record-seen", help="write the record of what weights made before records existed learnt from (WEIGHTS.json)")
     record.add_argument("--weights", required=True, help="a CE checkpoint or encoder weights with no record of their own")
-    record.add_argument("--seen-split", required=True, help="a split covering every scenario the weights (and what they started from) learnt from")
+    what = record.add_mutually_exclusive_group(required=True)
+    what.add_argument("--seen-split", help="a split covering every scenario the weights (and what they started from) learnt from")
+    what.add_argument("--data", help="a CE checkpoint's own dataset: its training part is what it learnt from (its map encoder too)")
     record.set_defaults(handler=_record_seen)
 
 
@@ -289,15 +291,20 @@ def architecture(checkpoint: str) -> dict:
 def _record_seen(args) -> dict:
     from pathlib import Path
 
-    from cograsp_ms.ce.seen import write_split_record
+    from cograsp_ms.ce.seen import write_split_record, write_training_record
     from cograsp_ms.dataset.splits import load_split
     from cograsp_ms.errors import InputError
 
     if not Path(args.weights).is_file():
         raise InputError(f"--weights {args.weights}: file not found")
-    summary = write_split_record(args.weights, load_split(args.seen_split))
+    if args.data is not None:
+        summary = write_training_record(args.weights, args.data)
+        what = f"the {summary['seen_scenarios']} training scenarios of {args.data}"
+    else:
+        summary = write_split_record(args.weights, load_split(args.seen_split))
+        what = f"the {summary['seen_scenarios']} scenarios of split {summary['seen_split']}"
     if not args.json:
-        print(f"wrote {args.weights}.json (seen: the {summary['seen_scenarios']} scenarios of split {summary['seen_split']})")
+        print(f"wrote {args.weights}.json (seen: {what})")
     return summary
 
 

@@ -13,7 +13,7 @@ from cograsp_ms.ce.checkpoint import CheckpointError, load_model
 from cograsp_ms.ce.data import SPLITS, dataset_sha256, load_scenarios
 from cograsp_ms.ce.held_out import part_indices
 from cograsp_ms.ce.metrics import scenario_metrics
-from cograsp_ms.ce.seen import count_seen, recorded
+from cograsp_ms.ce.seen import count_seen, refuse_seen, seen_in
 from cograsp_ms.dataset.identity import dataset_identities
 from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.errors import InputError
@@ -48,12 +48,7 @@ def evaluate_model(
         indices, protocol = part_indices(data_path, model_path, checkpoint, split, "; evaluate it whole with --split all")
         sha = checkpoint["data_sha256"]  # part_indices checked the file against it
     seen = _seen(data_path, model_path, checkpoint, indices)
-    if split == "all" and seen and not include_seen:
-        raise InputError(
-            f"--data {data_path}: {seen} of its {len(indices)} scenarios (or a twin or yaw neighbour of each) are in what {model_path} "
-            "learnt from, so its metrics there are not held out; score its held-out part (--split test) or another dataset, "
-            "or pass --include-seen"
-        )
+    refuse_seen(seen if split == "all" else 0, len(indices), f"--data {data_path}", model_path, include_seen)
     results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
     results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path), "seen_scenarios": seen}
     if calibrate_by is not None:
@@ -70,11 +65,10 @@ def _seen(data_path, model_path, checkpoint: dict, indices: list[int]) -> int | 
     its own dataset, its training part (its training refused weights to start from that saw
     a held-out scenario); on another, its record (seen.py), None without one."""
     identities = dataset_identities(data_path)
+    scored = [identities[k] for k in indices]
     if dataset_sha256(data_path) == checkpoint["data_sha256"]:
-        seen = [identities[k] for k in part_indices(data_path, model_path, checkpoint, "train")[0]]
-    else:
-        seen = recorded(model_path, checkpoint)
-    return None if seen is None else count_seen(seen, [identities[k] for k in indices])
+        return count_seen([identities[k] for k in part_indices(data_path, model_path, checkpoint, "train")[0]], scored)
+    return seen_in(model_path, scored, checkpoint)
 
 
 CALIBRATE_BY = ("object",)

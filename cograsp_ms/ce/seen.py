@@ -3,12 +3,13 @@ that saw a scenario it holds out (or, under its protocol, a twin, a yaw neighbou
 table of one).
 
 Where the record is:
-- a CE checkpoint written by `train` names it itself (`info["seen"]`): its training and
-  validation parts, with whatever its map encoder and its `init` checkpoint saw;
+- a CE checkpoint written by `train` names it itself (`info["seen"]`): its training part,
+  with whatever its map encoder and its `init` checkpoint saw (validation scenarios only
+  chose the epoch, and the protocols let them neighbour test ones);
 - any other weights (a pretrained or exported map encoder, a checkpoint made before records
   existed) have a JSON file beside them, WEIGHTS.json, whose "trained_on" lists identities:
   `cograsp pretrain-map` and `cograsp export-encoder` write one, and `cograsp record-seen`
-  writes one naming a whole split (a superset of what the weights learnt from).
+  writes one naming a checkpoint's own training part or a whole split (a superset).
 Weights with neither are refused: nothing says what they saw.
 """
 
@@ -79,6 +80,26 @@ def check_unseen(seen: list[Identity], held_out: list[Identity], protocol: str, 
         )
 
 
+def seen_in(model_path: str | Path, scenarios: list[Identity], checkpoint: dict | None = None) -> int | None:
+    """`count_seen` of a CE checkpoint's record over `scenarios`; None without a record."""
+    if checkpoint is None:
+        from cograsp_ms.ce.checkpoint import read_checkpoint
+
+        checkpoint = read_checkpoint(model_path)
+    seen = recorded(model_path, checkpoint)
+    return None if seen is None else count_seen(seen, scenarios)
+
+
+def refuse_seen(count: int | None, total: int, where: str, model_path: str | Path, include_seen: bool) -> None:
+    """An evaluation's refusal of scenarios the model saw, unless `include_seen`."""
+    if count and not include_seen:
+        raise InputError(
+            f"{where}: {count} of its {total} scenarios (or a twin or yaw neighbour of each) are in what {model_path} learnt from, "
+            "so its results there are not held out; evaluate on scenarios it never saw (a checkpoint's own held-out part: "
+            "`cograsp held-out`), or pass --include-seen"
+        )
+
+
 def unique(identities: list[Identity]) -> list[list]:
     """The identities as a record's lists, each once, in first-seen order."""
     return [list(i) for i in dict.fromkeys(tuple(i.to_list()) for i in identities)]
@@ -89,4 +110,21 @@ def write_split_record(weights: str | Path, seen_split, **extra) -> dict:
     summary = {"weights": str(weights), "seen_split": seen_split.name, "seen_scenarios": len(seen_split.scenarios)}
     record = {**summary, "seen_split_sha256": seen_split.sha256, "trained_on": unique(split_identities(seen_split))}
     write_json_atomic(sidecar(weights), {**record, **extra, "provenance": provenance()})
+    return summary
+
+
+def write_training_record(checkpoint_path: str | Path, data_path: str | Path) -> dict:
+    """CHECKPOINT.json naming the training part of its own dataset `data_path` as seen: exact
+    for a checkpoint made before records existed whose map encoder learnt from that part
+    only (training refused an encoder that saw a held-out scenario)."""
+    from cograsp_ms.ce.checkpoint import read_checkpoint
+    from cograsp_ms.ce.held_out import part_indices
+    from cograsp_ms.dataset.identity import dataset_identities
+
+    checkpoint = read_checkpoint(checkpoint_path)
+    train, protocol = part_indices(data_path, checkpoint_path, checkpoint, "train")
+    identities = dataset_identities(data_path)
+    summary = {"weights": str(checkpoint_path), "data": str(data_path), "protocol": protocol, "seen_scenarios": len(train)}
+    record = {**summary, "data_sha256": checkpoint["data_sha256"], "trained_on": unique([identities[k] for k in train])}
+    write_json_atomic(sidecar(checkpoint_path), {**record, "provenance": provenance()})
     return summary

@@ -54,8 +54,8 @@ def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfi
     """Train on the training part of a dataset file under the config's protocol (validation
     on its validation part) and return the summary {epochs, best_val_loss, best_epoch,
     threshold, seconds, ...}. The split is stored in every checkpoint, with every scenario
-    the weights learnt from (`info["seen"]`: training and validation parts, and what the map
-    encoder and the `init` checkpoint saw); weights to start from that saw a held-out
+    the weights learnt from (`info["seen"]`: the training part, and what the map encoder
+    and the `init` checkpoint saw); weights to start from that saw a held-out
     scenario are refused (seen.py)."""
     sha = dataset_sha256(data_path)  # first: a file that is not a dataset fails here, with a clear message
     identities, parts = split_indices(data_path, config)
@@ -70,7 +70,7 @@ def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfi
         "data": str(data_path),
         "split_sizes": {k: len(parts[k]) for k in ("train", "val", "test", "buffer")},
         "split": {k: parts[k] for k in ("protocol", "train", "val", "test", "buffer")},
-        "seen": unique([identities[k] for k in parts["train"] + parts["val"]] + inherited),
+        "seen": unique([identities[k] for k in parts["train"]] + inherited),
     }
     return fit(load_scenarios(data_path, parts["train"]), load_scenarios(data_path, parts["val"]), out_dir, config, sha, progress, info)
 

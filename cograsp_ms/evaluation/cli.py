@@ -45,6 +45,7 @@ def add_parsers(sub, add_output) -> None:
         metavar="SECONDS",
         help="a MODULE:CLASS policy taking longer per scenario is stopped, recorded as policy_error (default 60)",
     )
+    add_include_seen(p)
     add_output(p, "--out", folder=True, default=None, help="folder for episodes.jsonl, report.md and figures (default: outputs/evaluate/SPLIT)")
     add_output(p, "--videos", folder=True, default=None, help="film the evaluated policy's executions into this folder")
     p.add_argument("--video-episodes", type=positive_int, default=3, help="film the first N scenarios (default 3)")
@@ -63,9 +64,28 @@ def add_parsers(sub, add_output) -> None:
         "--workers", type=positive_int, default=None, help="scenarios evaluated in parallel processes (default 1; with --ray alone: the core count)"
     )
     add_ray_argument(t)
+    add_include_seen(t)
     add_output(t, "--out", folder=True, default=None, help="folder for episodes.jsonl and summary.json (default: outputs/evaluate-teams/SPLIT)")
     add_output(t, "--labels", folder=True, default=None, help="folder the triple labels are kept in and reused from (default: OUT/labels)")
     t.set_defaults(handler=_evaluate_teams)
+
+
+def add_include_seen(parser) -> None:
+    parser.add_argument(
+        "--include-seen", action="store_true", help="evaluate even scenarios the model learnt from (or a twin or yaw neighbour of): not held out"
+    )
+
+
+def held_out_check(split, limit: int | None, model: str, include_seen: bool) -> int | None:
+    """How many of the evaluated scenarios the model saw (None: it records nothing); any is
+    refused unless `include_seen` (ce/seen.py)."""
+    from cograsp_ms.ce.seen import refuse_seen, seen_in
+    from cograsp_ms.dataset.identity import split_identities
+
+    scenarios = split_identities(split)[:limit]
+    count = seen_in(model, scenarios)
+    refuse_seen(count, len(scenarios), f"--split {split.name}", model, include_seen)
+    return count
 
 
 def _evaluate(args) -> dict:
@@ -98,9 +118,11 @@ def _evaluate(args) -> dict:
         video_fps=args.video_fps,
         policy_timeout=args.policy_timeout,
     )
+    names = [policy_name(spec) for spec in policies]
+    model = settings.model if set(names) & set(MODEL_POLICIES) else None
+    seen = None if model is None else held_out_check(split, args.limit, model, args.include_seen)
     with terminal_progress(args.json, lambda: tqdm_bar(f"evaluate {split.name}")) as bar:
         run = evaluate(split, out, settings, args.limit, workers, bar, use_ray=args.ray is not None, ray_address=ray_address)
-    names = [policy_name(spec) for spec in policies]
     summary = summarise(run["episodes"], names, list(settings.ks))
     report = write_report(out, summary, run["episodes"], f"{split.name}, policy {names[0]}")
     if not args.json:
@@ -108,8 +130,7 @@ def _evaluate(args) -> dict:
             rates = summary["policies"][name]
             print(f"{name:>12}: " + "  ".join(f"success@{k} {format_rate(rates['intervals'][f'top{k}'])}" for k in settings.ks))
         print(f"{summary['episodes']} scenarios, {run['seconds']:.0f} s; report {report}")
-    model = settings.model if set(names) & set(MODEL_POLICIES) else None
-    return {**summary, "model": model, "out": out, "report": report, "seconds": run["seconds"]}
+    return {**summary, "model": model, "seen_scenarios": seen, "out": out, "report": report, "seconds": run["seconds"]}
 
 
 def _evaluate_teams(args) -> dict:
@@ -124,6 +145,7 @@ def _evaluate_teams(args) -> dict:
     check_output(out, "--out", folder=True)
     load_policy("ce", args.model)  # a bad checkpoint fails here, before any work
     settings = TeamSettings(model=str(args.model or BUNDLED_MODEL), ks=tuple(sorted(set(args.k))), seed=args.seed, physics=args.physics)
+    seen = held_out_check(split, args.limit, settings.model, args.include_seen)
     ray_address = address_of(args.ray)
     workers = args.workers or ((os.cpu_count() or 1) if args.ray == "local" else 1)
     with terminal_progress(args.json, lambda: tqdm_bar(f"evaluate-teams {split.name}")) as bar:
@@ -137,4 +159,4 @@ def _evaluate_teams(args) -> dict:
         for name, over in (("random_expected", "all"), ("random_screened_expected", "screened")):
             print(f"random's exact expectation over {over} triples: " + "  ".join(f"{k} {100 * v:.1f} %" for k, v in summary[name].items()))
         print(f"{summary['with_feasible_triple']} of {summary['scenarios']} scenarios with a feasible triple; {out}")
-    return {**summary, "out": out}
+    return {**summary, "seen_scenarios": seen, "out": out}
