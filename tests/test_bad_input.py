@@ -515,3 +515,31 @@ def test_generate_over_a_file_with_only_the_format_attribute_is_one_line(bad, tm
     assert "bare.h5: damaged dataset: no 'content_sha256' attribute; use --overwrite to replace it" in line
     line = bad("dataset-info", tmp_path / "bare.h5", watch=tmp_path)
     assert "--overwrite" not in line and "damaged dataset" in line
+
+
+def test_evaluations_refuse_scenarios_the_model_learnt_from(bad, tmp_path):
+    """The test part of a `paper`-protocol checkpoint holds twins of its training scenarios,
+    and the quarter model's record names all of `train`: `evaluate` and `evaluate-teams`
+    refuse them in one line, before any planning or physics, naming the split, the count and
+    the model; `--include-seen` is the way to score them anyway."""
+    models = ASSET_DIR / "models"
+    bad(
+        "evaluate",
+        "--split",
+        "train_test",
+        "--model",
+        models / "ce_train.pt",
+        "--out",
+        tmp_path / "e",
+        culprit=("train_test", "58 of its 58", "ce_train.pt", "--include-seen"),
+    )
+    bad(
+        "evaluate-teams",
+        "--split",
+        "train_quarter_test",
+        "--model",
+        models / "ce_train_quarter.pt",
+        "--out",
+        tmp_path / "t",
+        culprit=("14 of its 14", "ce_train_quarter.pt"),
+    )

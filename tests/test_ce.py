@@ -478,7 +478,7 @@ def test_an_encoder_that_saw_held_out_maps_is_refused_in_one_line(smoke_file, tm
 def test_a_run_started_from_a_checkpoint_keeps_its_weights_and_what_it_saw(toy_run, smoke_file, tmp_path):
     """--init: the run starts from the checkpoint's weights (a learning rate too small to
     move them leaves them there) and records what the checkpoint saw beside its own training
-    and validation parts. A checkpoint with no record, one that saw this run's held-out part
+    part. A checkpoint with no record, one that saw this run's held-out part
     and one of another architecture are refused before anything is written; the command
     line takes the checkpoint's architecture."""
     import shutil
@@ -517,12 +517,28 @@ def test_a_run_started_from_a_checkpoint_keeps_its_weights_and_what_it_saw(toy_r
     assert run["init"] == str(start) and {k: run[k] for k in TINY if k != "threads"} == {k: v for k, v in TINY.items() if k != "threads"}
 
 
-def test_version_1_checkpoints_read_as_the_paper_protocol():
+def test_version_1_checkpoints_read_as_the_paper_protocol_and_earlier_ones_as_started_from_scratch():
     from pathlib import Path
 
-    shipped = Path(__file__).resolve().parents[1] / "assets" / "models" / "ce_train_quarter.pt"
-    payload = read_checkpoint(shipped)
+    models = Path(__file__).resolve().parents[1] / "assets" / "models"
+    payload = read_checkpoint(models / "ce_train_quarter.pt")
     assert payload["version"] == 1 and payload["config"].protocol == "paper" and payload["config"].init is None
+    payload = read_checkpoint(models / "ce_twin-free.pt")
+    assert payload["version"] == 2 and payload["config"].protocol == "twin-free" and payload["config"].init is None
+
+
+def test_record_seen_names_a_split_once(toy_run, tmp_path, capsys):
+    """record-seen: the record of weights made before records existed; one they have already
+    is kept unless --overwrite."""
+    import shutil
+
+    from cograsp_ms.cli import main
+
+    shutil.copy(toy_run[0] / "model.pt", tmp_path / "toy.pt")
+    argv = ["record-seen", "--weights", str(tmp_path / "toy.pt"), "--seen-split", "smoke", "--json"]
+    assert main(argv) == 0 and len(json.loads((tmp_path / "toy.pt.json").read_text())["trained_on"]) == 4
+    assert main(argv) == 2 and "toy.pt: it has a record already (toy.pt.json)" in capsys.readouterr().err
+    assert main([*argv, "--overwrite"]) == 0
 
 
 def test_every_number_and_string_of_the_config_has_a_train_flag():

@@ -72,10 +72,11 @@ def read_checkpoint(path: str | Path) -> dict:
         raise CheckpointError(f"{path}: not a readable CE checkpoint ({type(err).__name__}: {first_sentence(str(err))})") from None
     if not isinstance(payload, dict) or payload.get("format") != FORMAT:
         raise CheckpointError(f"{path}: not a CE checkpoint (no format tag {FORMAT!r})")
-    if payload.get("version") in EARLIER and isinstance(payload.get("config"), dict):
-        payload["config"] = {**payload["config"], **EARLIER[payload["version"]]}
-    elif payload.get("version") != VERSION:
-        raise CheckpointError(f"{path}: CE checkpoint version {payload.get('version')!r}, this code reads versions 1 to {VERSION}")
+    version = payload.get("version")
+    if not isinstance(version, int) or not 1 <= version <= VERSION:
+        raise CheckpointError(f"{path}: CE checkpoint version {version!r}, this code reads versions 1 to {VERSION}")
+    if version in EARLIER and isinstance(payload.get("config"), dict):
+        payload["config"] = {**payload["config"], **EARLIER[version]}
     try:
         payload["config"] = CEConfig.from_dict(payload.get("config"))
     except (ConfigError, TypeError) as err:

@@ -87,6 +87,7 @@ def add_parsers(sub, add_output) -> None:
     what = record.add_mutually_exclusive_group(required=True)
     what.add_argument("--seen-split", help="a split covering every scenario the weights (and what they started from) learnt from")
     what.add_argument("--data", help="a CE checkpoint's own dataset: its training part is what it learnt from (its map encoder too)")
+    record.add_argument("--overwrite", action="store_true", help="replace a record the weights already have")
     record.set_defaults(handler=_record_seen)
 
 
@@ -199,8 +200,9 @@ def _train(args) -> dict:
     from cograsp_ms.ce.train import EpochBars, train
 
     base = CEConfig() if args.config is None else _from_file(CEConfig(), args.config)
-    if args.init is not None:  # the networks' shape is the checkpoint's; flags can still name it (and are then checked against it)
-        base = replace(base, map_encoder_weights=None, **architecture(args.init))
+    init = args.init or base.init
+    if init is not None:  # the networks' shape is the checkpoint's; flags can still name it (and are then checked against it)
+        base = replace(base, map_encoder_weights=None, **architecture(init))
     config = _checked_config(base, _config_overrides(args))
     with terminal_progress(args.json, lambda: EpochBars(config.epochs)) as bars:
         summary = train(args.data, args.out, config, progress=bars)
@@ -280,10 +282,15 @@ def _export_encoder(args) -> dict:
 
 
 def architecture(checkpoint: str) -> dict:
-    """The ARCHITECTURE fields of a checkpoint's configuration."""
+    """The ARCHITECTURE fields of the --init checkpoint's configuration."""
+    from pathlib import Path
+
     from cograsp_ms.ce.checkpoint import read_checkpoint
     from cograsp_ms.ce.config import ARCHITECTURE
+    from cograsp_ms.errors import InputError
 
+    if not Path(checkpoint).is_file():
+        raise InputError(f"--init {checkpoint}: file not found")
     config = read_checkpoint(checkpoint)["config"]
     return {name: getattr(config, name) for name in ARCHITECTURE}
 
@@ -291,12 +298,14 @@ def architecture(checkpoint: str) -> dict:
 def _record_seen(args) -> dict:
     from pathlib import Path
 
-    from cograsp_ms.ce.seen import write_split_record, write_training_record
+    from cograsp_ms.ce.seen import sidecar, write_split_record, write_training_record
     from cograsp_ms.dataset.splits import load_split
     from cograsp_ms.errors import InputError
 
     if not Path(args.weights).is_file():
         raise InputError(f"--weights {args.weights}: file not found")
+    if sidecar(args.weights).exists() and not args.overwrite:
+        raise InputError(f"--weights {args.weights}: it has a record already ({sidecar(args.weights).name}); pass --overwrite to replace it")
     if args.data is not None:
         summary = write_training_record(args.weights, args.data)
         what = f"the {summary['seen_scenarios']} training scenarios of {args.data}"
@@ -304,7 +313,7 @@ def _record_seen(args) -> dict:
         summary = write_split_record(args.weights, load_split(args.seen_split))
         what = f"the {summary['seen_scenarios']} scenarios of split {summary['seen_split']}"
     if not args.json:
-        print(f"wrote {args.weights}.json (seen: {what})")
+        print(f"wrote {sidecar(args.weights)} (seen: {what})")
     return summary
 
 

@@ -148,7 +148,7 @@ class PretrainConfig(_Strict):
     split_seed: int = 0
     protocol: str = "twin-free"
     """Only the training scenarios of this split are used, so validation and test maps stay
-    unseen; the CE run that loads the encoder checks that (pretrain.check_encoder)."""
+    unseen; the CE run that loads the encoder checks that (seen.check_unseen)."""
     seed: int = 0
     threads: int = 1
 

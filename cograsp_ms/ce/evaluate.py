@@ -11,10 +11,10 @@ import h5py
 from cograsp_ms.ce.calibration import RULES, leave_one_group_out, rule_scores
 from cograsp_ms.ce.checkpoint import CheckpointError, load_model
 from cograsp_ms.ce.data import SPLITS, dataset_sha256, load_scenarios
-from cograsp_ms.ce.held_out import part_indices
+from cograsp_ms.ce.held_out import part_indices, stored_part
 from cograsp_ms.ce.metrics import scenario_metrics
 from cograsp_ms.ce.seen import count_seen, refuse_seen, seen_in
-from cograsp_ms.dataset.identity import dataset_identities
+from cograsp_ms.dataset.identity import Identity, dataset_identities
 from cograsp_ms.dataset.torch_data import ScenarioDataset
 from cograsp_ms.errors import InputError
 
@@ -47,7 +47,7 @@ def evaluate_model(
     else:
         indices, protocol = part_indices(data_path, model_path, checkpoint, split, "; evaluate it whole with --split all")
         sha = checkpoint["data_sha256"]  # part_indices checked the file against it
-    seen = _seen(data_path, model_path, checkpoint, indices)
+    seen = _seen(data_path, model_path, checkpoint, indices, own=sha == checkpoint["data_sha256"])
     refuse_seen(seen if split == "all" else 0, len(indices), f"--data {data_path}", model_path, include_seen)
     results, curves = scenario_metrics(model, load_scenarios(data_path, indices), checkpoint["threshold"])
     results |= {"split": split, "protocol": protocol, "data": str(data_path), "data_sha256": sha, "model": str(model_path), "seen_scenarios": seen}
@@ -60,14 +60,16 @@ def evaluate_model(
     return results
 
 
-def _seen(data_path, model_path, checkpoint: dict, indices: list[int]) -> int | None:
+def _seen(data_path, model_path, checkpoint: dict, indices: list[int], own: bool) -> int | None:
     """How many of the scenarios `indices` the model saw (or a twin or yaw neighbour of). On
-    its own dataset, its training part (its training refused weights to start from that saw
-    a held-out scenario); on another, its record (seen.py), None without one."""
+    its own dataset (`own`), its training part and what the checkpoint records besides (a
+    record beside an older file may name the whole dataset); on another, its record
+    (seen.py), None without one."""
     identities = dataset_identities(data_path)
     scored = [identities[k] for k in indices]
-    if dataset_sha256(data_path) == checkpoint["data_sha256"]:
-        return count_seen([identities[k] for k in part_indices(data_path, model_path, checkpoint, "train")[0]], scored)
+    if own:
+        trained = [identities[k] for k in stored_part(data_path, checkpoint, "train")[0]]
+        return count_seen(trained + [Identity.from_list(v) for v in checkpoint.get("info", {}).get("seen", [])], scored)
     return seen_in(model_path, scored, checkpoint)
 
 

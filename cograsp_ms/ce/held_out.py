@@ -30,6 +30,11 @@ def part_indices(data_path: str | Path, model_path: str | Path, checkpoint: dict
         raise InputError(f"--part: expected one of {PARTS}, got {part!r}")
     if dataset_sha256(data_path) != checkpoint["data_sha256"]:
         raise InputError(f"--data {data_path}: not the dataset {model_path} was trained on, so it has no {part} part of that training{remedy}")
+    return stored_part(data_path, checkpoint, part)
+
+
+def stored_part(data_path: str | Path, checkpoint: dict, part: str) -> tuple[list[int], str]:
+    """`part_indices` of a dataset already known to be the checkpoint's own."""
     stored = checkpoint.get("info", {}).get("split")
     if stored is not None:
         return stored[part], stored["protocol"]

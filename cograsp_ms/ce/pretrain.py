@@ -28,7 +28,7 @@ from torch import nn
 from cograsp_ms.ce.config import PretrainConfig
 from cograsp_ms.ce.data import dataset_sha256, split_indices
 from cograsp_ms.ce.networks import normalised_map
-from cograsp_ms.ce.seen import sidecar, write_split_record
+from cograsp_ms.ce.seen import recorded, sidecar, write_split_record
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import provenance
 from cograsp_ms.scenario import Scenario
@@ -131,9 +131,9 @@ def pretrain(data_path: str | Path, out_path: str | Path, config: PretrainConfig
 def export_encoder(model_path: str | Path, out_path: str | Path, seen_split) -> dict:
     """The frozen ResNet18 of a CE checkpoint as encoder weights for another run
     (`--map-encoder-weights`: e.g. a three-robot model on the two-robot model's map
-    features), with a record naming every scenario of `seen_split` as seen: a superset of
-    the maps the encoder and the checkpoint learned from, so a run that holds out any of
-    them refuses it (seen.py)."""
+    features), with a record naming every scenario of `seen_split` as seen, and what the
+    checkpoint records: a superset of the maps the encoder and the checkpoint learned from,
+    so a run that holds out any of them refuses it (seen.py)."""
     from cograsp_ms.ce.checkpoint import load_model
 
     model, checkpoint = load_model(model_path)
@@ -145,7 +145,8 @@ def export_encoder(model_path: str | Path, out_path: str | Path, seen_split) -> 
     out_path = Path(out_path)
     with atomic_output(out_path) as tmp:
         torch.save(weights, tmp)
-    record = write_split_record(out_path, seen_split, **{"from": str(model_path), "checkpoint_data_sha256": checkpoint.get("data_sha256")})
+    also = recorded(model_path, checkpoint) or []  # what the checkpoint records it learnt from, beyond the split
+    record = write_split_record(out_path, seen_split, also, **{"from": str(model_path), "checkpoint_data_sha256": checkpoint.get("data_sha256")})
     return {"out": str(out_path), "from": str(model_path), "seen_split": record["seen_split"], "seen_scenarios": record["seen_scenarios"]}
 
 

@@ -19,7 +19,7 @@ import json
 from pathlib import Path
 
 from cograsp_ms.ce.protocols import forbidden_in_training
-from cograsp_ms.dataset.identity import Identity, split_identities
+from cograsp_ms.dataset.identity import Identity, dataset_identities, split_identities
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import provenance
 from cograsp_ms.writing import write_json_atomic
@@ -55,7 +55,8 @@ def seen_identities(weights: str | Path, flag: str, checkpoint: dict | None = No
         raise InputError(
             f"{flag} {weights}: no record of the scenarios it learnt from ({'none in the checkpoint, ' if checkpoint else ''}"
             f"no {sidecar(weights).name} beside it), so it may have seen this run's held-out scenarios; write one with "
-            f"`cograsp record-seen --weights {weights} --seen-split SPLIT` naming a split that covers its training data"
+            f"`cograsp record-seen --weights {weights}` and --data (a checkpoint's own dataset) "
+            "or --seen-split (a split covering what it learnt from)"
         )
     return seen
 
@@ -95,8 +96,8 @@ def refuse_seen(count: int | None, total: int, where: str, model_path: str | Pat
     if count and not include_seen:
         raise InputError(
             f"{where}: {count} of its {total} scenarios (or a twin or yaw neighbour of each) are in what {model_path} learnt from, "
-            "so its results there are not held out; evaluate on scenarios it never saw (a checkpoint's own held-out part: "
-            "`cograsp held-out`), or pass --include-seen"
+            "so its results there are not held out; evaluate on scenarios it never saw (another split, or the held-out part of "
+            "a model trained under the twin-free or unseen-table protocol: `cograsp held-out`), or pass --include-seen"
         )
 
 
@@ -105,26 +106,28 @@ def unique(identities: list[Identity]) -> list[list]:
     return [list(i) for i in dict.fromkeys(tuple(i.to_list()) for i in identities)]
 
 
-def write_split_record(weights: str | Path, seen_split, **extra) -> dict:
-    """WEIGHTS.json naming every scenario of `seen_split` (splits.Split) as seen."""
+def write_split_record(weights: str | Path, seen_split, also: list[Identity] = (), **extra) -> dict:
+    """WEIGHTS.json naming every scenario of `seen_split` (splits.Split), and `also`, as seen."""
     summary = {"weights": str(weights), "seen_split": seen_split.name, "seen_scenarios": len(seen_split.scenarios)}
-    record = {**summary, "seen_split_sha256": seen_split.sha256, "trained_on": unique(split_identities(seen_split))}
+    record = {**summary, "seen_split_sha256": seen_split.sha256, "trained_on": unique(split_identities(seen_split) + list(also))}
     write_json_atomic(sidecar(weights), {**record, **extra, "provenance": provenance()})
     return summary
 
 
 def write_training_record(checkpoint_path: str | Path, data_path: str | Path) -> dict:
-    """CHECKPOINT.json naming the training part of its own dataset `data_path` as seen: exact
-    for a checkpoint made before records existed whose map encoder learnt from that part
-    only (training refused an encoder that saw a held-out scenario)."""
+    """CHECKPOINT.json naming the training part of its own dataset `data_path` as seen, with
+    what its map encoder's record names if that is at hand. Without it the record holds
+    for an encoder pretrained on this dataset only: training refused one that saw any of its
+    held-out scenarios, so within it the encoder saw the training part at most."""
     from cograsp_ms.ce.checkpoint import read_checkpoint
     from cograsp_ms.ce.held_out import part_indices
-    from cograsp_ms.dataset.identity import dataset_identities
 
     checkpoint = read_checkpoint(checkpoint_path)
     train, protocol = part_indices(data_path, checkpoint_path, checkpoint, "train")
     identities = dataset_identities(data_path)
+    encoder = checkpoint["config"].map_encoder_weights
+    encoder_seen = (recorded(encoder) or []) if encoder is not None and Path(encoder).is_file() else []
     summary = {"weights": str(checkpoint_path), "data": str(data_path), "protocol": protocol, "seen_scenarios": len(train)}
-    record = {**summary, "data_sha256": checkpoint["data_sha256"], "trained_on": unique([identities[k] for k in train])}
+    record = {**summary, "data_sha256": checkpoint["data_sha256"], "trained_on": unique([identities[k] for k in train] + encoder_seen)}
     write_json_atomic(sidecar(checkpoint_path), {**record, "provenance": provenance()})
     return summary

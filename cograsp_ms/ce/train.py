@@ -132,7 +132,8 @@ class _Run:
         self.model.load_state_dict(payload["model"])
         self.optimizer.load_state_dict(payload["optimizer"])
         self.scheduler.load_state_dict(payload["scheduler"])
-        self.history, self.best, self.info = payload["history"], payload["best"], payload["info"]
+        self.history, self.best = payload["history"], payload["best"]
+        self.info = {**self.info, **payload["info"]}  # a run begun before a key existed gains it
 
     def _cached_features(self) -> dict[int, torch.Tensor]:
         if not self.model.frozen:
