@@ -134,24 +134,24 @@ def test_existing_file_of_another_run_or_corrupt_is_refused(smoke_dataset, tmp_p
     assert path.read_bytes() == before and corrupt.read_bytes() == b"not hdf5"
 
 
-def test_generate_radial_labels_with_the_radial_modes_and_records_them(smoke_dataset, tmp_path):
+def test_generate_radial_labels_with_the_radial_modes_and_records_them(smoke_dataset, tmp_path, capsys):
     """`cograsp generate --radial`: the file records the radial modes the planner labelled
     with; in the lab no pair needs a base to move along its arm, so the labels are the plain
     file's; and the plain file is not taken for the radial run's output."""
+    from cograsp_ms.cli import main
     from cograsp_ms.planning.planner import RADIAL
 
     path, _ = smoke_dataset
-    cli = [sys.executable, "-m", "cograsp_ms.cli", "generate", "--split", "smoke", "--limit", "1", "--workers", "1", "--radial", "--json", "--out"]
-    done = subprocess.run([*cli, str(tmp_path / "radial.h5")], capture_output=True, text=True, timeout=600)
-    assert done.returncode == 0, done.stderr
+    argv = ["generate", "--split", "smoke", "--limit", "1", "--workers", "1", "--radial", "--json", "--out"]
+    assert main([*argv, str(tmp_path / "radial.h5")]) == 0
     with h5py.File(tmp_path / "radial.h5") as radial, h5py.File(path) as plain:
         assert json.loads(radial.attrs["planner_config"])["radial_m"] == list(RADIAL.radial_m) != []
         assert json.loads(plain.attrs["planner_config"])["radial_m"] == []
         for name in ("reason", "S", "G"):
             assert np.array_equal(radial["scenarios/000000"][name][()], plain["scenarios/000000"][name][()])
     before = path.read_bytes()
-    refused = subprocess.run([*cli, str(path)], capture_output=True, text=True, timeout=300)
-    assert refused.returncode == 2 and "planner_config" in refused.stderr and path.read_bytes() == before
+    capsys.readouterr()
+    assert main([*argv, str(path)]) == 2 and "planner_config" in capsys.readouterr().err and path.read_bytes() == before
 
 
 def _descendants(pid: int) -> set[int]:
