@@ -228,6 +228,7 @@ def _pretrain(args) -> dict:
 
 def _evaluate(args) -> dict:
     from cograsp_ms.ce.evaluate import evaluate_model
+    from cograsp_ms.ce.seen import warn_unrecorded
 
     results = evaluate_model(
         args.data, args.model, split=args.split, out_dir=args.report, calibrate_by=args.calibrate_by, include_seen=args.include_seen
@@ -237,7 +238,7 @@ def _evaluate(args) -> dict:
 
         seen = results["seen_scenarios"]
         if seen is None:
-            print(f"{args.model} records nothing of what it learnt from: whether these scenarios are held out is unknown")
+            warn_unrecorded(args.model)
         elif seen:
             print(f"{seen} of the {results['scenarios']} scenarios (or a twin or yaw neighbour) are in what the model learnt from")
 

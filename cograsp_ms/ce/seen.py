@@ -16,6 +16,7 @@ Weights with neither are refused: nothing says what they saw.
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from cograsp_ms.ce.protocols import forbidden_in_training
@@ -99,6 +100,11 @@ def refuse_seen(count: int | None, total: int, where: str, model_path: str | Pat
             "so its results there are not held out; evaluate on scenarios it never saw (another split, or the held-out part of "
             "a model trained under the twin-free or unseen-table protocol: `cograsp held-out`), or pass --include-seen"
         )
+
+
+def warn_unrecorded(model_path: str | Path) -> None:
+    """Say on stderr that the evaluated model records nothing of what it saw."""
+    print(f"{model_path} records nothing of what it learnt from: whether these scenarios are held out is unknown", file=sys.stderr)
 
 
 def unique(identities: list[Identity]) -> list[list]:

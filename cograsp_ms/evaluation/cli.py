@@ -79,12 +79,14 @@ def add_include_seen(parser) -> None:
 def held_out_check(split, limit: int | None, model: str, include_seen: bool) -> int | None:
     """How many of the evaluated scenarios the model saw (None: it records nothing); any is
     refused unless `include_seen` (ce/seen.py)."""
-    from cograsp_ms.ce.seen import refuse_seen, seen_in
+    from cograsp_ms.ce.seen import refuse_seen, seen_in, warn_unrecorded
     from cograsp_ms.dataset.identity import split_identities
 
     scenarios = split_identities(split)[:limit]
     count = seen_in(model, scenarios)
     refuse_seen(count, len(scenarios), f"--split {split.name}", model, include_seen)
+    if count is None:
+        warn_unrecorded(model)
     return count
 
 
