@@ -8,7 +8,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cograsp_ms.cli_args import OneLineParser, add_video_arguments, finite_float, integer
+from cograsp_ms.cli_args import OneLineParser, add_radial_argument, add_video_arguments, finite_float, integer, planner_config
 from cograsp_ms.errors import InputError
 from cograsp_ms.specs import SpecError
 from cograsp_ms.writing import check_output, json_text
@@ -46,21 +46,6 @@ def _scenario(args):
     from cograsp_ms.scenario import Scenario
 
     return Scenario.load(args.scene, args.object, args.table, yaw_index=args.yaw, yaw_rad=args.yaw_rad, flags=True)
-
-
-def _planner_config(args):
-    """The planner's configuration: FAST, the datasets', or with --radial the radial refinement too."""
-    from cograsp_ms.planning.planner import FAST, RADIAL
-
-    return RADIAL if args.radial else FAST
-
-
-def _add_radial_flag(parser) -> None:
-    parser.add_argument(
-        "--radial",
-        action="store_true",
-        help="where a pair gets through neither rigid nor swinging, let a base come in to 0.43 m or go out to 0.67 m from its handle",
-    )
 
 
 def _scenario_and_team(args):
@@ -136,7 +121,7 @@ def _label(args) -> dict:
     from cograsp_ms.reasons import Reason
     from cograsp_ms.writing import write_json_atomic
 
-    oracle = FeasibilityOracle(_scenario(args), _planner_config(args))
+    oracle = FeasibilityOracle(_scenario(args), planner_config(args.radial))
     m = len(oracle.candidates)
     progress, close = _progress(args, m, "labelling", "centre")
     labels = oracle.label_all(progress=(lambda i: progress(i + 1)) if progress else None)
@@ -173,7 +158,7 @@ def _plan(args) -> dict:
     from cograsp_ms.oracle import FeasibilityOracle
     from cograsp_ms.planning.trajectory import timed
 
-    oracle = FeasibilityOracle(scenario, _planner_config(args), candidates)
+    oracle = FeasibilityOracle(scenario, planner_config(args.radial), candidates)
     plan, reason = oracle.plan(*ids)
     if plan is None:
         if not args.json:
@@ -217,7 +202,7 @@ def _execute(args) -> dict:
     from cograsp_ms.execution import execute_team
     from cograsp_ms.oracle import FeasibilityOracle
 
-    oracle = FeasibilityOracle(scenario, _planner_config(args), candidates)
+    oracle = FeasibilityOracle(scenario, planner_config(args.radial), candidates)
     result, video = execute_team(scenario, ids, video_dir=args.video, oracle=oracle, video_size=args.video_size, video_fps=args.video_fps)
     if not args.json:
         print(_execution_line(ids, result, video) + (_team_hint(scenario, ids) if result.plan_reason is not None else ""))
@@ -267,21 +252,21 @@ def build_parser() -> argparse.ArgumentParser:
     label = sub.add_parser("label", help="feasibility of all ordered candidate pairs")
     _add_scenario_flags(label)
     _add_output(label, "--labels-out", help='JSON {"candidates": [...], "S": [[...]]}')
-    _add_radial_flag(label)
+    add_radial_argument(label)
     label.set_defaults(handler=_label)
 
     plan = sub.add_parser("plan", help="transport trajectory for one ordered pair (or triple) of candidates")
     _add_scenario_flags(plan, pair=True)
     _add_output(plan, "--plot", help="PNG with the swept footprints")
     _add_output(plan, "--trajectory-out", help="JSON trajectory sampled at 50 Hz")
-    _add_radial_flag(plan)
+    add_radial_argument(plan)
     plan.set_defaults(handler=_plan)
 
     execute = sub.add_parser("execute", help="full-physics run of one planned pair (or triple)")
     _add_scenario_flags(execute, pair=True)
     _add_output(execute, "--video", folder=True, help="folder for the mp4 (overview camera)")
     add_video_arguments(execute)
-    _add_radial_flag(execute)
+    add_radial_argument(execute)
     execute.set_defaults(handler=_execute)
 
     demo = sub.add_parser("demo", help="two robots carry a bar through the lab's 65 cm passage in full physics; writes video + summary")

@@ -130,3 +130,18 @@ def add_ray_argument(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--ray", nargs="?", const="local", default=None, metavar="ADDRESS", help="run on Ray: a local instance, or join the cluster at HOST:PORT"
     )
+
+
+def add_radial_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--radial",
+        action="store_true",
+        help="where a pair gets through neither rigid nor swinging, let a base come in to 0.43 m or go out to 0.67 m from its handle",
+    )
+
+
+def planner_config(radial: bool):
+    """The planner's configuration: FAST, the datasets', or with --radial the radial refinement too."""
+    from cograsp_ms.planning.planner import FAST, RADIAL
+
+    return RADIAL if radial else FAST

@@ -272,3 +272,33 @@ def test_video_inset_maps_world_to_the_map_image_and_sizes_parse():
     for bad in ("1280", "1280x721", "32x32"):
         with pytest.raises(ValueError):
             parse_size(bad)
+
+
+def test_evaluate_radial_plans_with_the_radial_modes_and_keeps_its_episodes_apart(monkeypatch):
+    """`evaluate --radial`: the policies' planner has the radial modes, and the episodes
+    file's header names them, so episodes planned without them are not pooled with these
+    (a header without them stays what older files hold)."""
+    from dataclasses import replace
+
+    from cograsp_ms import oracle
+    from cograsp_ms.dataset.splits import load_split
+    from cograsp_ms.evaluation.run import EvaluationSettings, evaluate_scenario
+    from cograsp_ms.planning.planner import FAST, RADIAL
+
+    configs = []
+
+    class Planned(Exception):
+        pass
+
+    def spy(self, scenario, config=FAST, candidates=None):
+        configs.append(config)
+        raise Planned
+
+    monkeypatch.setattr(oracle.FeasibilityOracle, "__init__", spy)
+    split = load_split("smoke")
+    radial = EvaluationSettings(policies=("random",), model="unused.pt", radial=True)
+    for settings in (radial, replace(radial, radial=False)):
+        with pytest.raises(Planned):
+            evaluate_scenario(0, split.scenarios[0], settings, ["random"])
+    assert configs == [RADIAL, FAST]
+    assert radial.comparable(split)["radial"] is True and "radial" not in replace(radial, radial=False).comparable(split)

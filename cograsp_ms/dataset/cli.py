@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import os
 
-from cograsp_ms.cli_args import add_ray_argument, bounded_int, positive_int, seed
+from cograsp_ms.cli_args import add_radial_argument, add_ray_argument, bounded_int, planner_config, positive_int, seed
 from cograsp_ms.progress import terminal_progress, tqdm_bar
 
 TEAM_LABELS = 20000
@@ -36,9 +36,7 @@ def add_parsers(sub, add_output) -> None:
         default=TEAM_LABELS,
         help=f"with --robots 3: triples labelled per scenario at most, a uniform sample where there are more (default {TEAM_LABELS})",
     )
-    generate.add_argument(
-        "--radial", action="store_true", help="label with the radial refinement too (a base in to 0.43 m or out to 0.67 m where the swing fails)"
-    )
+    add_radial_argument(generate)
     generate.set_defaults(handler=_generate)
 
     merge = sub.add_parser("merge-datasets", help="one dataset file from several made with the same settings (e.g. train + procedural)")
@@ -65,7 +63,6 @@ def _merge(args) -> dict:
 def _generate(args) -> dict:
     from cograsp_ms.dataset.generate import GenerateOptions, generate
     from cograsp_ms.dataset.splits import load_split
-    from cograsp_ms.planning.planner import FAST, RADIAL
     from cograsp_ms.ray_jobs import address_of
 
     split = load_split(args.split)
@@ -79,7 +76,7 @@ def _generate(args) -> dict:
         map_size=args.map_size,
         overwrite=args.overwrite,
         teams=args.team_labels if args.robots == 3 else None,
-        config=RADIAL if args.radial else FAST,
+        config=planner_config(args.radial),
     )
     with terminal_progress(args.json, lambda: tqdm_bar(f"generate {split.name}")) as bar:
         summary = generate(split, args.out, options, progress=bar)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from cograsp_ms.cli_args import add_ray_argument, add_video_arguments, positive_float, positive_int, seed
+from cograsp_ms.cli_args import add_radial_argument, add_ray_argument, add_video_arguments, positive_float, positive_int, seed
 from cograsp_ms.policies.pair_policies import MODEL_POLICIES
 from cograsp_ms.progress import terminal_progress, tqdm_bar
 from cograsp_ms.stats import format_rate
@@ -45,6 +45,7 @@ def add_parsers(sub, add_output) -> None:
         metavar="SECONDS",
         help="a MODULE:CLASS policy taking longer per scenario is stopped, recorded as policy_error (default 60)",
     )
+    add_radial_argument(p)
     add_include_seen(p)
     add_output(p, "--out", folder=True, default=None, help="folder for episodes.jsonl, report.md and figures (default: outputs/evaluate/SPLIT)")
     add_output(p, "--videos", folder=True, default=None, help="film the evaluated policy's executions into this folder")
@@ -119,6 +120,7 @@ def _evaluate(args) -> dict:
         video_size=args.video_size,
         video_fps=args.video_fps,
         policy_timeout=args.policy_timeout,
+        radial=args.radial,
     )
     names = [policy_name(spec) for spec in policies]
     model = settings.model if set(names) & set(MODEL_POLICIES) else None

@@ -42,6 +42,8 @@ class EvaluationSettings:
     """... or only its failed executions (every execution is filmed, successes deleted)."""
     video_size: tuple[int, int] = VIDEO_SIZE
     video_fps: int = VIDEO_FPS
+    radial: bool = False
+    """Plan with the radial refinement too (planner.RADIAL), as `--radial` labels."""
     policy_timeout: float | None = 60.0
     """Seconds of its own time a user's MODULE:CLASS policy may take per scenario before it
     is stopped with a `policy_error` (the built-in policies are the package's own code, and
@@ -58,6 +60,7 @@ class EvaluationSettings:
             "seed": self.seed,
             "max_plans": self.max_plans,
             "policy_timeout": self.policy_timeout,
+            **({"radial": True} if self.radial else {}),  # files of runs without it keep their header
         }
 
 
@@ -76,6 +79,7 @@ def _map(entry):
 def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies: list[str]) -> list[dict]:
     """The episodes of one split scenario, one per policy spec in `policies`."""
     from cograsp_ms.candidates import grasp_candidates
+    from cograsp_ms.cli_args import planner_config
     from cograsp_ms.execution import execute_plan
     from cograsp_ms.oracle import FeasibilityOracle
     from cograsp_ms.policies.pair_policies import PairQuery, load_policy
@@ -86,7 +90,8 @@ def evaluate_scenario(index: int, entry, settings: EvaluationSettings, policies:
     out = []
     for spec in policies:
         policy = load_policy(spec, settings.model)
-        query = PairQuery(scenario, candidates, [settings.seed, index], render_map, FeasibilityOracle(scenario, candidates=candidates))
+        oracle = FeasibilityOracle(scenario, planner_config(settings.radial), candidates)
+        query = PairQuery(scenario, candidates, [settings.seed, index], render_map, oracle)
         filming = settings.videos is not None and spec == settings.policies[0] and (settings.video_failures or index < settings.video_episodes)
 
         def execute(i, j, plan, filming=filming):
