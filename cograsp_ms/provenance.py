@@ -38,6 +38,17 @@ def code_info() -> dict:
 
 
 @lru_cache(maxsize=1)
+def source_sha256() -> str:
+    """A digest of the package's Python source as it is on disk: what a cache of computed
+    results keys on, so an edit (committed or not) invalidates it and a docs commit does not."""
+    root = Path(__file__).resolve().parent
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        digest.update(path.relative_to(root).as_posix().encode() + b"\0" + path.read_bytes() + b"\0")
+    return digest.hexdigest()
+
+
+@lru_cache(maxsize=1)
 def dependency_versions() -> dict:
     versions = {}
     for name in DEPENDENCIES:

@@ -176,6 +176,35 @@ def test_the_team_objective_trains_the_networks_to_rank_the_feasible_triple_firs
     assert np.mean([f == team for f, (_, team) in zip(first, held_out)]) >= 0.9
 
 
+def test_kept_triple_labels_are_reused_until_the_source_changes(tmp_path, monkeypatch):
+    """evaluate-teams' label files: reused for the same scenario, planner configuration and
+    code; an edit to the package's source (committed or not) plans them again."""
+    from types import SimpleNamespace
+
+    from cograsp_ms.evaluation import teams
+    from cograsp_ms.oracle import TeamLabels
+    from cograsp_ms.planning.planner import FAST
+    from cograsp_ms.provenance import provenance
+
+    scenario = load_split("smoke").scenarios[0].load()
+    planned = []
+
+    def label_triples():
+        planned.append(1)
+        return TeamLabels([], np.array([[0, 1, 2]], dtype=np.int32), np.array([Reason.OK.code], dtype=np.int8), 1.5)
+
+    oracle = SimpleNamespace(
+        scenario=scenario, planner=SimpleNamespace(provenance=provenance(planner_config=FAST)), candidates=[], label_triples=label_triples
+    )
+    path = tmp_path / "000000.npz"
+    for _ in range(2):
+        assert teams.labelled_triples(oracle, path).seconds == 1.5
+    assert len(planned) == 1
+    monkeypatch.setattr(teams, "source_sha256", lambda: "an edited package")
+    teams.labelled_triples(oracle, path)
+    assert len(planned) == 2
+
+
 def test_a_three_robot_dataset_holds_each_scenarios_labelled_triples(team_split, tmp_path):
     """generate --robots 3: the triples (a uniform sample where there are more than asked
     for) and their reasons beside the pair arrays, hashed, and read back as the team

@@ -21,7 +21,8 @@ Scenarios run in this process, on `workers` processes or as Ray tasks (run.run_j
 ones on file. A scenario's triple labels (minutes
 of planning) are kept in LABELS/NNNNNN.npz (default OUT/labels), so evaluating another
 checkpoint on the same split with the same LABELS plans nothing again; a file is reused
-only for the same scenario, spec files, planner configuration and code (version and commit).
+only for the same scenario, spec files, planner configuration and code (version and a digest
+of the package source: an edit, committed or not, relabels; a docs commit does not).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ import numpy as np
 from cograsp_ms.ce.metrics import random_hit_probability
 from cograsp_ms.evaluation.episodes import EpisodeStore
 from cograsp_ms.evaluation.run import run_jobs
-from cograsp_ms.provenance import file_sha256, provenance, scenario_info
+from cograsp_ms.provenance import file_sha256, provenance, scenario_info, source_sha256
 from cograsp_ms.reasons import SCREENS
 from cograsp_ms.stats import rate
 from cograsp_ms.writing import atomic_output
@@ -100,12 +101,12 @@ def _screened(A: np.ndarray, planner, k: int) -> list[tuple[int, ...]]:
 
 def labelled_triples(oracle, path: Path):
     """The TeamLabels of every triple of the oracle's scenario (`seconds`: what planning them
-    took), from `path` where it holds this scenario's under this planner, else planned and
-    kept there."""
+    took), from `path` where it holds this scenario's under this planner and this source
+    code, else planned and kept there."""
     from cograsp_ms.oracle import TeamLabels
 
     made = oracle.planner.provenance
-    code = {k: made.get(k) for k in ("version", "git_commit")}
+    code = {"version": made.get("version"), "source_sha256": source_sha256()}
     stamp = json.dumps({"scenario": scenario_info(oracle.scenario), "planner": made["planner_config"], "code": code}, sort_keys=True)
     if path.exists():
         with np.load(path) as kept:
