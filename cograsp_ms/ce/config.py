@@ -15,19 +15,9 @@ from cograsp_ms.ce.protocols import PROTOCOLS
 from cograsp_ms.errors import InputError
 
 MAP_ENCODERS = ("frozen", "scratch")
-ARCHITECTURE = (
-    "embed_dim",
-    "element_hidden",
-    "element_dim",
-    "set_hidden",
-    "map_dim",
-    "candidate_dim",
-    "context_hidden",
-    "head_hidden",
-    "head_layers",
-    "map_size",
-    "map_encoder",
-)
+WIDTHS = ("embed_dim", "element_hidden", "element_dim", "set_hidden", "map_dim", "candidate_dim", "context_hidden", "head_hidden", "map_size")
+"""The networks' sizes, each a positive integer."""
+ARCHITECTURE = (*WIDTHS, "head_layers", "map_encoder")
 """The fields that shape the networks: a run started from a checkpoint (`init`) shares them."""
 CONTEXT_SETS = ("all", "sampled")
 
@@ -102,20 +92,7 @@ class CEConfig(_Strict):
     does) and scores the sampled DC and N rows; "sampled" runs it over each centre's DC and N."""
 
     def __post_init__(self):
-        for name in (
-            "embed_dim",
-            "batch_size",
-            "epochs",
-            "threads",
-            "element_hidden",
-            "element_dim",
-            "set_hidden",
-            "map_dim",
-            "candidate_dim",
-            "context_hidden",
-            "head_hidden",
-            "map_size",
-        ):
+        for name in ("batch_size", "epochs", "threads", *WIDTHS):
             _positive_int(self, name)
         _positive_int(self, "lr_patience", minimum=0)
         _positive_int(self, "head_layers", minimum=0)
