@@ -3,8 +3,12 @@ its first scenario are what the code gives."""
 
 from pathlib import Path
 
+import pytest
+
+from cograsp_ms import specs
 from cograsp_ms.candidates import grasp_candidates
 from cograsp_ms.dataset.splits import load_split
+from cograsp_ms.errors import InputError
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.scenario import Scenario
 
@@ -24,3 +28,9 @@ def test_the_tutorials_split_holds_eight_valid_scenarios_and_its_pair_is_feasibl
     plan, reason = FeasibilityOracle(scenario, candidates=candidates).plan(0, 17)
     assert plan is not None and str(reason) == "ok"
     assert plan.verify(scenario).ok
+
+
+def test_the_tutorials_bad_board_is_refused_naming_its_middle_handle():
+    """The tutorial's example of a spec error: the handle at the board's middle."""
+    with pytest.raises(InputError, match=r"bad_board\.json: handles\[1\]\.position: handle centre is 15\.0 cm from the object's boundary"):
+        specs.load_object(TUTORIAL / "bad_board.json")
