@@ -4,7 +4,9 @@ dataset (train, evaluate, pretrain). Tiny widths and 32-px maps keep it fast."""
 
 import itertools
 import json
+import shutil
 from math import comb
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,11 +18,13 @@ from cograsp_ms.ce.checkpoint import CheckpointError, load_model, read_checkpoin
 from cograsp_ms.ce.config import CEConfig, ConfigError
 from cograsp_ms.ce.data import TrainingScenario, training_scenario
 from cograsp_ms.ce.evaluate import evaluate_model
+from cograsp_ms.ce.held_out import relative_to
 from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
 from cograsp_ms.ce.metrics import auc_roc, best_f1_threshold, classification, passes_screens, random_topk, screened, topk_hits
 from cograsp_ms.ce.networks import CEModel
 from cograsp_ms.ce.ranking import rank, ranked_pairs
 from cograsp_ms.ce.train import fit, train
+from cograsp_ms.dataset.splits import load_split
 from cograsp_ms.reasons import Reason
 
 SHA = "0" * 64
@@ -578,3 +582,27 @@ def test_screened_topk_ranks_only_the_pairs_that_pass_the_planners_screens():
         assert topk_hits(screened(A, reason), S, (k,))[k] == any(S[p] for p in best[:k])
         n, f = len(kept), sum(bool(S[p]) for p in kept)
         assert random_topk(S, handle, (k,), allowed=passes_screens(reason))[k] == pytest.approx(1 - comb(n - f, k) / comb(n, k))
+
+
+def test_a_held_out_split_names_its_own_spec_files_relative_to_itself(tmp_path):
+    """`cograsp held-out` names a scenario's spec files relative to the split it writes and
+    keeps shipped names: the folder holding both can move (another checkout, another
+    machine's mount) and the split still loads the same scenarios."""
+    tutorial = Path(__file__).resolve().parents[1] / "docs" / "tutorial"
+    specs = tmp_path / "lab" / "specs"
+    specs.mkdir(parents=True)
+    for name in ("workshop.json", "shelf_board.json"):
+        shutil.copy(tutorial / name, specs / name)
+    groups = [
+        {"scenes": [str(specs / "workshop.json")], "objects": [str(specs / "shelf_board.json")], "tables": [1], "yaws": 12, "yaw_indices": [3]},
+        {"scenes": ["lab"], "objects": ["lab_bar"], "tables": [0], "yaws": 24, "yaw_indices": [0]},
+    ]
+    out = tmp_path / "lab" / "splits" / "test.json"
+    out.parent.mkdir()
+    split = relative_to({"name": "test", "groups": groups}, out.parent)
+    assert split["groups"][0]["scenes"] == ["../specs/workshop.json"] and split["groups"][1]["objects"] == ["lab_bar"]
+    out.write_text(json.dumps(split))
+    shutil.move(tmp_path / "lab", tmp_path / "moved")
+    scenarios = load_split(str(tmp_path / "moved" / "splits" / "test.json")).scenarios
+    assert [Path(s.scene).resolve() for s in scenarios[:1]] == [(tmp_path / "moved" / "specs" / "workshop.json").resolve()]
+    assert [Path(s.object).resolve() for s in scenarios[1:]] == [(tutorial.parents[1] / "assets" / "objects" / "lab_bar.json").resolve()]

@@ -3,13 +3,14 @@ validated on and held out (stored in the checkpoint, protocols.py), and a part a
 file, so `cograsp evaluate` can run the model's held-out scenarios in full physics.
 
 The split file names each scenario by the scene and object the dataset recorded (a shipped
-name where the shipped spec has the recorded content hash, else the recorded file), so it
-describes exactly the scenarios the checkpoint held out, or fails naming the spec that
-changed since.
+name where the shipped spec has the recorded content hash, else the recorded file, named
+relative to the split file), so it describes exactly the scenarios the checkpoint held out,
+or fails naming the spec that changed since.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import h5py
@@ -71,6 +72,18 @@ def part_split(data_path: str | Path, model_path: str | Path, part: str) -> dict
     }
 
 
+def relative_to(split: dict, folder: Path) -> dict:
+    """The split with its spec files named relative to `folder`, where it is written (a split
+    resolves them from its own folder): a checkout copied or mounted elsewhere, another
+    machine of a cluster included, reads it unchanged. Shipped names stay names."""
+
+    def name(spec: str) -> str:
+        return os.path.relpath(spec, folder) if Path(spec).is_absolute() else spec
+
+    groups = [{**g, "scenes": [name(s) for s in g["scenes"]], "objects": [name(o) for o in g["objects"]]} for g in split["groups"]]
+    return {**split, "groups": groups}
+
+
 def _spec(attrs, field: str, kind: str, data_path) -> str:
     """The shipped name of the recorded spec where the shipped file has the recorded
     content, else the recorded file (absolute) if it still has it."""
@@ -91,6 +104,6 @@ def _spec(attrs, field: str, kind: str, data_path) -> str:
 
 
 def write_part_split(data_path: str | Path, model_path: str | Path, part: str, out: str | Path) -> dict:
-    split = part_split(data_path, model_path, part)
+    split = relative_to(part_split(data_path, model_path, part), Path(out).resolve().parent)
     write_json_atomic(out, split)
     return {"out": str(out), "name": split["name"], "scenarios": sum(len(g["yaw_indices"]) for g in split["groups"])}
