@@ -4,7 +4,7 @@ import hashlib
 import json
 import math
 import subprocess
-from dataclasses import asdict
+from dataclasses import asdict, replace
 from importlib import metadata
 from pathlib import Path
 
@@ -289,6 +289,21 @@ def test_pairs_that_swing_through_a_corridor_are_planned_on_the_finer_lattice(tm
     assert check_trajectory_file(out, ASSET_DIR / "scenes" / "l_corridor.json", ASSET_DIR / "objects" / "lab_bar.json") == []
     coarse_only = FeasibilityOracle(scenario, PlannerConfig(fallback_refine=1), candidates=oracle.candidates)
     assert coarse_only.plan(*plan.pair)[0] is None
+
+
+def test_in_a_tight_passage_a_swing_is_checked_all_the_way_and_a_pair_that_failed_mid_swing_gets_through():
+    """tight_door, the L-panel pair (24, 60) swings through the door. Tested on the lattice
+    at its two ends only, every path the search found swung a base into the wall mid-way
+    and failed the dense check, repairs included (base_wall); with the footprints between
+    the modes tested too (`sweep_samples`), the path found passes. The training scenes'
+    passages are not tight: they never test sweeps, so their labels stay as they were."""
+    scenario = Scenario.load("tight_door", "l_panel", 0, 0)
+    oracle = FeasibilityOracle(scenario)
+    assert oracle.planner._checks_sweeps and not FeasibilityOracle(Scenario.load("train_a", "long_bar", 0, 0)).planner._checks_sweeps
+    plan, reason = oracle.plan(24, 60)
+    assert reason == "ok_swing" and plan.swings and plan.verify(scenario).ok
+    ends_only = FeasibilityOracle(scenario, replace(FAST, sweep_samples=0), candidates=oracle.candidates)
+    assert ends_only.plan(24, 60) == (None, "base_wall")
 
 
 def test_candidates_that_fail_alone_in_a_narrow_door_are_tried_on_the_finer_lattice(tmp_path):

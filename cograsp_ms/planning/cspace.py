@@ -291,11 +291,19 @@ class FormationSpace:
             _shared_derived.put((self.key, key), value)
         return value
 
-    def _base_mask(self, offset: tuple[float, float, float]) -> np.ndarray:
+    def base_mask_within(self, offset, within: np.ndarray) -> np.ndarray:
+        """base_mask(offset) & within, tested only at the cells free in `within` (a swing's
+        mid-way footprints, where both its ends are free: a fraction of the cells); not
+        memoised."""
+        return self._base_mask(offset_key(offset), within)
+
+    def _base_mask(self, offset: tuple[float, float, float], within: np.ndarray | None = None) -> np.ndarray:
         lat, obs, f = self.lattice, self.base_obstacles, self.base_field
         wy, wx = self.window
         out = self.object_free.copy() if self.coarser is None else self.refined(self.coarser.base_mask(offset)) & self.object_free
         out[:, wy, wx] = self.object_free[:, wy, wx]
+        if within is not None:
+            out &= within
         _base_mask(
             lat.xs()[wx],
             lat.ys()[wy],

@@ -52,7 +52,11 @@ refinement that lets each base swing about its handle (swing.py): the same searc
 (swing mode of base 0, swing mode of base 1, object cell), one mask per candidate and
 mode, each swing costing `swing_weight` (the paper's w_F) times its arc, so the
 formation flexes only where it must. The path then carries both swing angles as two more
-Bezier coordinates and the dense check adds base against base. Where swinging formations
+Bezier coordinates and the dense check adds base against base. Where the object's passage
+is tight (`_tight_passage`), a pair's swing is a lattice move only where the base also
+clears at footprints between its two modes (`sweep_samples`, `sweeps`): there most paths
+that swung on their ends alone failed the dense check mid-swing and were searched again,
+at seconds a search on the fallback lattice. Where swinging formations
 squeeze through (a 0.9 m corridor with a turn), a centimetre decides: a pair that fails
 here although each of its candidates gets through alone, one of them only by swinging (or
 any pair that fails here, where the object's passage is narrow), is searched again on the
@@ -132,6 +136,12 @@ class PlannerConfig:
     """A candidate that cannot carry the object alone on this lattice is tried again on
     one this many times finer (tight spots between tables and walls), and its pairs are
     then planned there; 1 = no fallback."""
+    sweep_samples: int = 5
+    """Where the object's passage is tight (`_tight_passage`), a pair's base changes mode
+    in place on the lattice only where it clears at this many footprints evenly spaced
+    between the two modes too (every 5 degrees of a 30-degree swing), not only at both
+    ends: the dense check tests the whole way, and there a path swinging into a wall or
+    table fails it and is searched again; 0 = ends only."""
 
 
 FAST = PlannerConfig()
@@ -142,6 +152,8 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
+_NO_SWEEPS = np.zeros((0, 1, 1, 1), dtype=np.uint8)
+"""A robot's sweep masks where its swings are tested at their ends only (search.astar)."""
 _FEASIBLE_BY_CHAIN = (Reason.OK, Reason.OK_SWING, Reason.OK_RADIAL)
 """The reason a pair planned with each chain (rigid, swing, radial) is feasible for."""
 PLANNER_MASK_BYTES = 512 << 20
@@ -280,6 +292,37 @@ class TransportPlanner:
             self._unpacked.put((self._level, "modes", i, chain), stack)
         return stack
 
+    def sweeps(self, i: int, chain: int) -> np.ndarray:
+        """(K - 1, T, Y, X): the object poses at which candidate i's base clears the whole
+        move between the chain's modes k and k + 1 (both ends and `sweep_samples` footprints
+        between). Kept packed with the shared space (FormationSpace.derived), like the masks:
+        the scenarios of a scene and object repeat their candidates' offsets."""
+        key = (self._level, "sweeps", i, chain)
+        sweeps = self._unpacked.get(key)
+        if sweeps is None:
+            modes = self.chains[chain]
+            what = ("sweeps", offset_key(self.offsets[i]), tuple(self.grasp_local[i]), modes.key(), self.config.sweep_samples)
+            packed = self.space.derived(what, lambda: np.packbits(self._swept(i, chain), axis=None))
+            shape = (len(modes) - 1, *self.lattice.shape)
+            sweeps = np.unpackbits(packed, count=math.prod(shape)).reshape(shape)
+            self._unpacked.put(key, sweeps)
+        return sweeps
+
+    def _swept(self, i: int, chain: int) -> np.ndarray:
+        """`sweeps` computed: each footprint between two modes tested only where both ends
+        and the footprints before it are free."""
+        modes, stack = self.chains[chain], self.modes(i, chain)
+        sweeps = stack[:-1] & stack[1:]
+        n = self.config.sweep_samples
+        for k in range(len(modes) - 1):
+            for f in np.arange(1, n + 1) / (n + 1):
+                if not sweeps[k].any():
+                    break
+                beta = modes.betas[k] + f * (modes.betas[k + 1] - modes.betas[k])
+                rho = modes.rhos[k] + f * (modes.rhos[k + 1] - modes.rhos[k])
+                sweeps[k] = self.space.base_mask_within(flexed(self.offsets[i], self.grasp_local[i], beta, rho), sweeps[k])
+        return sweeps
+
     def _stack(self, i: int | None, chain: int, coarse: bool = False) -> np.ndarray:
         """Candidate i's stack of the chain's modes (one layer if rigid; the object's mask
         for None), on the lattice or its 2x pooling."""
@@ -388,20 +431,27 @@ class TransportPlanner:
     def _search_args(self, a: int | None, b: int | None, chain: int, allowed, cell, coarse: bool, stacks, costs: bool) -> tuple:
         """The arguments `astar` and `reachable` share, for candidates a and b (None: the
         object alone) from `cell` with both bases unflexed, on the lattice or its 2x pooling;
-        `stacks` (a's, b's; either None) replace their masks; `costs`: for A* (the last item, the workspace's arrays: Workspace.next)."""
+        `stacks` (a's, b's; either None) replace their masks; `costs`: for A* (the last item, the workspace's arrays: Workspace.next).
+        Only a pair's search on the lattice itself tests whole swings (`_sweeps`); the 2x
+        pooling, the union of the modes and a single robot, relaxations of it, do not."""
         k = 2 if coarse else 1
         stack_a, stack_b = (None, None) if stacks is None else stacks
         stack_a = self._stack(a, chain, coarse) if stack_a is None else stack_a
         stack_b = self._stack(b, chain, coarse) if stack_b is None else stack_b
+        sweeps = [_NO_SWEEPS, _NO_SWEEPS]
+        if a is not None and b is not None and not coarse and len(stack_a) > 1 and self._checks_sweeps:
+            sweeps = [self.sweeps(a, chain), self.sweeps(b, chain)]
         start = [min(c // k, n - 1) for c, n in zip(cell, stack_a.shape[1:])]
         start += [self._start_layer(stack_a, chain), self._start_layer(stack_b, chain)]
         h_plane = np.maximum(self._plane_heuristic(a, chain, coarse), self._plane_heuristic(b, chain, coarse))
         work = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size, costs)
-        return stack_a, stack_b, allowed, np.array(start), self._cell_heuristic(coarse), h_plane, work
+        return stack_a, stack_b, allowed, *sweeps, np.array(start), self._cell_heuristic(coarse), h_plane, work
 
     def _search(self, a: int | None, b: int | None, chain: int, allowed, cell, stack_b=None) -> np.ndarray:
         """A* states of a cheapest path (search.astar) on the lattice; empty if there is none."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, chain, allowed, cell, False, (None, stack_b), True)
+        stack_a, stack_b, allowed, sweep_a, sweep_b, start, h_cell, h_plane, work = self._search_args(
+            a, b, chain, allowed, cell, False, (None, stack_b), True
+        )
         lat, costs = self.lattice, self.step_costs[chain]
         return astar(
             stack_a,
@@ -409,6 +459,8 @@ class TransportPlanner:
             allowed,
             costs,
             costs,
+            sweep_a,
+            sweep_b,
             start,
             h_cell,
             h_plane,
@@ -432,8 +484,8 @@ class TransportPlanner:
     def _flood(self, a: int | None, b: int | None, chain: int, allowed, cell, coarse: bool, stacks=None) -> bool:
         """search.reachable for candidates a and b (`stacks` replacing their masks), with the
         heuristics of their stacks of the chain's modes."""
-        stack_a, stack_b, allowed, start, h_cell, h_plane, work = self._search_args(a, b, chain, allowed, cell, coarse, stacks, False)
-        return reachable(stack_a, stack_b, allowed, start, h_cell, h_plane, *work)
+        *args, work = self._search_args(a, b, chain, allowed, cell, coarse, stacks, False)
+        return reachable(*args, *work)
 
     def _union(self, i: int | None, chain: int, coarse: bool) -> np.ndarray:
         """(1, T, Y, X): candidate i's stack of the chain's modes free in any mode (the
@@ -497,11 +549,25 @@ class TransportPlanner:
 
     @cached_property
     def _narrow(self) -> bool:
+        """Is the object's passage tight (`_tight_passage`), and is there a finer lattice to
+        try? Then a candidate's failure alone may come from this lattice's coarseness."""
+        return self.config.fallback_refine > 1 and self._tight_passage
+
+    @cached_property
+    def _checks_sweeps(self) -> bool:
+        """Do this planner's pairs test their swings all the way (`sweep_samples`)?"""
+        return self.config.sweep_samples > 0 and self._tight_passage
+
+    @cached_property
+    def _tight_passage(self) -> bool:
         """Does the object alone get to the goal only through cells with less than one
         lattice step of room to spare (its mask eroded by a cell in x and y leaves no way)?
-        Then a candidate's failure alone may come from this lattice's coarseness."""
-        if self.config.fallback_refine <= 1:
-            return False
+        A property of the scenario, asked on the lattice of refinement 1 (a fallback asks
+        the planner it stands in for; a finer planner, one on that lattice)."""
+        if self.parent is not None:
+            return self.parent._tight_passage
+        if self.config.refine != 1:
+            return TransportPlanner(self.scenario, [], replace(self.config, refine=1))._tight_passage
         free = self.space.object_free
         roomy = self.space.derived(("eroded",), lambda: ndimage.binary_erosion(free, np.ones((1, 3, 3), dtype=bool)).astype(np.uint8))
         to_go = self._cost_to_go(("roomy",), lambda: roomy, coarse=False)

@@ -4,8 +4,9 @@ optional swing modes per robot (formation flexibility).
 State: (mode of robot a, mode of robot b, yaw, y, x). Each robot has a stack of masks,
 one per swing mode (a rigid search has one mode each). Moves: the 8 planar neighbours
 at fixed yaw and one yaw step either way (wrapping), all at fixed modes, plus one
-robot's swing to the neighbouring mode in place (allowed if the new mode is free there
-and the two modes keep the bases apart). Cost: planar length plus `yaw_radius` times the
+robot's swing to the neighbouring mode in place (allowed if the new mode is free there,
+the two modes keep the bases apart and, where the robot has sweep masks, its base clears
+the whole swing there). Cost: planar length plus `yaw_radius` times the
 turned angle (the arc a point that far from the object centre sweeps) plus the swing's
 cost.
 
@@ -122,6 +123,16 @@ def _grown(a):
     return bigger
 
 
+@numba.njit(cache=True, inline="always")
+def _sweeps_clear(sweep_a, sweep_b, k, ma, ja, mb, jb, t, iy, ix):
+    """Does move k (a swing of robot a or b, or no swing) clear its sweep at (t, iy, ix)?"""
+    if _DA[k] != 0 and sweep_a.shape[0] > 0:
+        return sweep_a[min(ma, ja), t, iy, ix] != 0
+    if _DB[k] != 0 and sweep_b.shape[0] > 0:
+        return sweep_b[min(mb, jb), t, iy, ix] != 0
+    return True
+
+
 @numba.njit(cache=True)
 def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_radius):
     """(T, Y, X) float32: the cost of the cheapest path through `free` cells (planar moves
@@ -176,13 +187,14 @@ def cost_to_go(free, goal_x, goal_y, goal_radius, x0, y0, step, yaw_step, yaw_ra
 
 
 @numba.njit(cache=True)
-def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, step, yaw_step, yaw_radius, g, move, stamp, epoch):
+def astar(modes_a, modes_b, allowed, swing_a, swing_b, sweep_a, sweep_b, start, h_cell, h_plane, step, yaw_step, yaw_radius, g, move, stamp, epoch):
     """Flat state indices of a path from `start` (t, iy, ix, mode_a, mode_b) to a goal
     cell, or an empty array. `modes_a`/`modes_b` (K, T, Y, X) are the robots' per-mode
     masks, each within the object's own (cspace.py builds every base mask from the
     object's; the object alone searches with its mask as both), `allowed` (Ka, Kb) the
     mode pairs that keep the bases apart, `swing_a[m]`/`swing_b[m]` the cost of swinging
-    between modes m and m + 1; the heuristic is the larger of `h_cell` (T, Y, X) and
+    between modes m and m + 1, `sweep_a[m]`/`sweep_b[m]` (T, Y, X) the cells where that
+    swing clears all the way (none: (0, 1, 1, 1), every swing whose end is free); the heuristic is the larger of `h_cell` (T, Y, X) and
     `h_plane` (Y, X), lower bounds on the cost to go, `h_plane` a planar distance to the
     goal disc (0 on its cells, which end the search); `g`, `move`, `stamp` and `epoch`
     come from a Workspace. A state index is
@@ -226,6 +238,8 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
             jx, jy, jt, ja, jb = ix + _DX[k], iy + _DY[k], (t + _DT[k]) % nt, ma + _DA[k], mb + _DB[k]
             if jx < 0 or jy < 0 or jx >= nx or jy >= ny or ja < 0 or jb < 0 or ja >= ka or jb >= kb:
                 continue
+            if not _sweeps_clear(sweep_a, sweep_b, k, ma, ja, mb, jb, t, iy, ix):
+                continue
             nxt = ((ja * kb + jb) * nt + jt) * plane + jy * nx + jx
             # cheapest test first: the state's stamp, then the masks, then the heuristic
             if stamp[nxt] == done or not (modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
@@ -248,7 +262,7 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, start, h_cell, h_plane, s
 
 
 @numba.njit(cache=True)
-def reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, stamp, epoch):
+def reachable(modes_a, modes_b, allowed, sweep_a, sweep_b, start, h_cell, h_plane, stamp, epoch):
     """Does `astar` with these arguments find a path? The same states (those the heuristic
     can get to the goal), moves and goal test, visited depth first, each once: a state's
     free neighbours are marked when seen and the one with the smallest heuristic is taken
@@ -284,6 +298,8 @@ def reachable(modes_a, modes_b, allowed, start, h_cell, h_plane, stamp, epoch):
         for k in range(14):
             jx, jy, jt, ja, jb = ix + _DX[k], iy + _DY[k], (t + _DT[k]) % nt, ma + _DA[k], mb + _DB[k]
             if jx < 0 or jy < 0 or jx >= nx or jy >= ny or ja < 0 or jb < 0 or ja >= ka or jb >= kb:
+                continue
+            if not _sweeps_clear(sweep_a, sweep_b, k, ma, ja, mb, jb, t, iy, ix):
                 continue
             nxt = ((ja * kb + jb) * nt + jt) * plane + jy * nx + jx
             if stamp[nxt] == seen or not (modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
