@@ -145,10 +145,12 @@ offsets that differ only by floating-point noise (the same candidate at another 
 one mask, whichever scenario builds it first."""
 SHARED_SPACES = 4
 """Shared spaces a process keeps: a scene and object's, and its fallback lattices'."""
-SHARED_MASK_BYTES = 512 << 20
-"""Memory the base masks of all shared spaces of a process may take, packed 8 to a byte
-(a training scene's mask packs to 0.2 MB, a fallback lattice's to about 1.5 MB); the least
-recently used go first."""
+SHARED_MASK_BYTES = 448 << 20
+"""Memory the base masks of all shared spaces of a process may take, and the sweep masks of
+tight scenes (`memoised`), packed 8 to a byte (a training scene's mask packs to 0.2 MB, a
+fallback lattice's to about 1.5 MB, a candidate's sweeps there to 3 MB); the least recently
+used go first. With the other budgets and the search's arrays, a labelling process stays
+under 3 GB on the tight scenes."""
 
 
 SHARED_DERIVED_BYTES = 1 << 28
@@ -269,14 +271,20 @@ class FormationSpace:
         """Mask of object poses at which a base attached at `offset` = (x, y, yaw) in the
         object frame is clear (and the object too)."""
         offset = offset_key(offset)
+        return self.memoised(offset, lambda: self._base_mask(offset))
+
+    def memoised(self, key, compute, layers: int | None = None) -> np.ndarray:
+        """`compute()`, a mask of this space (T, Y, X), or a stack of `layers` of them, named
+        by `key`: on a shared space kept packed 8 to a byte with the base masks (one budget,
+        SHARED_MASK_BYTES), so the scenarios of a scene and object compute it once."""
         if self.key is None:
-            return self._base_mask(offset)
-        key = (self.key, offset)
-        packed = _shared_masks.get(key)
+            return compute()
+        packed = _shared_masks.get((self.key, key))
         if packed is not None:
-            return np.unpackbits(packed, count=math.prod(self.lattice.shape)).reshape(self.lattice.shape)
-        mask = self._base_mask(offset)
-        _shared_masks.put(key, np.packbits(mask, axis=None))
+            shape = self.lattice.shape if layers is None else (layers, *self.lattice.shape)
+            return np.unpackbits(packed, count=math.prod(shape)).reshape(shape)
+        mask = compute()
+        _shared_masks.put((self.key, key), np.packbits(mask, axis=None))
         return mask
 
     def derived(self, key, compute) -> np.ndarray:

@@ -295,16 +295,14 @@ class TransportPlanner:
     def sweeps(self, i: int, chain: int) -> np.ndarray:
         """(K - 1, T, Y, X): the object poses at which candidate i's base clears the whole
         move between the chain's modes k and k + 1 (both ends and `sweep_samples` footprints
-        between). Kept packed with the shared space (FormationSpace.derived), like the masks:
-        the scenarios of a scene and object repeat their candidates' offsets."""
+        between). Kept packed with the shared space's masks (FormationSpace.memoised): one
+        evicted here is unpacked again, not recomputed."""
         key = (self._level, "sweeps", i, chain)
         sweeps = self._unpacked.get(key)
         if sweeps is None:
             modes = self.chains[chain]
             what = ("sweeps", offset_key(self.offsets[i]), tuple(self.grasp_local[i]), modes.key(), self.config.sweep_samples)
-            packed = self.space.derived(what, lambda: np.packbits(self._swept(i, chain), axis=None))
-            shape = (len(modes) - 1, *self.lattice.shape)
-            sweeps = np.unpackbits(packed, count=math.prod(shape)).reshape(shape)
+            sweeps = self.space.memoised(what, lambda: self._swept(i, chain), len(modes) - 1)
             self._unpacked.put(key, sweeps)
         return sweeps
 
