@@ -430,7 +430,7 @@ class TransportPlanner:
         """The arguments `astar` and `reachable` share, for candidates a and b (None: the
         object alone) from `cell` with both bases unflexed, on the lattice or its 2x pooling;
         `stacks` (a's, b's; either None) replace their masks; `costs`: for A* (the last item, the workspace's arrays: Workspace.next).
-        Only a pair's search on the lattice itself tests whole swings (`_sweeps`); the 2x
+        Only a pair's search on the lattice itself tests whole swings (`sweeps`); the 2x
         pooling, the union of the modes and a single robot, relaxations of it, do not."""
         k = 2 if coarse else 1
         stack_a, stack_b = (None, None) if stacks is None else stacks
