@@ -3,9 +3,7 @@
 import numpy as np
 import pytest
 
-from cograsp_ms.planning.search import Workspace, astar, cost_to_go, decode, reachable
-
-NO_SWEEPS = np.zeros((0, 1, 1, 1), dtype=np.uint8)
+from cograsp_ms.planning.search import NO_SWEEPS, Workspace, astar, cost_to_go, decode, reachable
 
 
 def _random_problem(rng, ka: int, kb: int):

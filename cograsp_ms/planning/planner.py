@@ -85,7 +85,7 @@ from cograsp_ms.planning.formation import compose, flexed, relative_pose, transf
 from cograsp_ms.planning.lattice import Lattice
 from cograsp_ms.planning.plan import Plan
 from cograsp_ms.planning.regions import grow_boxes
-from cograsp_ms.planning.search import Workspace, astar, cost_to_go, decode, reachable
+from cograsp_ms.planning.search import NO_SWEEPS, Workspace, astar, cost_to_go, decode, reachable
 from cograsp_ms.planning.statics import can_hold, can_hold_team
 from cograsp_ms.planning.swing import RIGID, ModeChain, compatible_modes, usable_modes
 from cograsp_ms.planning.verify import MAX_STEP, MAX_TURN
@@ -152,8 +152,6 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 """Slow reference: twice the resolution, no pruning (every pair searched)."""
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
-_NO_SWEEPS = np.zeros((0, 1, 1, 1), dtype=np.uint8)
-"""A robot's sweep masks where its swings are tested at their ends only (search.astar)."""
 _FEASIBLE_BY_CHAIN = (Reason.OK, Reason.OK_SWING, Reason.OK_RADIAL)
 """The reason a pair planned with each chain (rigid, swing, radial) is feasible for."""
 PLANNER_MASK_BYTES = 512 << 20
@@ -436,7 +434,7 @@ class TransportPlanner:
         stack_a, stack_b = (None, None) if stacks is None else stacks
         stack_a = self._stack(a, chain, coarse) if stack_a is None else stack_a
         stack_b = self._stack(b, chain, coarse) if stack_b is None else stack_b
-        sweeps = [_NO_SWEEPS, _NO_SWEEPS]
+        sweeps = [NO_SWEEPS, NO_SWEEPS]
         if a is not None and b is not None and not coarse and len(stack_a) > 1 and self._checks_sweeps:
             sweeps = [self.sweeps(a, chain), self.sweeps(b, chain)]
         start = [min(c // k, n - 1) for c, n in zip(cell, stack_a.shape[1:])]

@@ -41,6 +41,8 @@ _DA = np.array([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, -1, 0, 0])
 _DB = np.array([0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, -1])
 _START = 255
 """Move code of the start state (no parent)."""
+NO_SWEEPS = np.zeros((0, 1, 1, 1), dtype=np.uint8)
+"""A robot's sweep masks where its swings are tested at their two modes only (`astar`)."""
 _TIE = 1e-6
 """Among states of (nearly) equal f, the one nearer the goal is expanded first: many
 orders of the same moves cost the same, and the search need not try them all."""
@@ -194,7 +196,7 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, sweep_a, sweep_b, start, 
     object's; the object alone searches with its mask as both), `allowed` (Ka, Kb) the
     mode pairs that keep the bases apart, `swing_a[m]`/`swing_b[m]` the cost of swinging
     between modes m and m + 1, `sweep_a[m]`/`sweep_b[m]` (T, Y, X) the cells where that
-    swing clears all the way (none: (0, 1, 1, 1), every swing whose end is free); the heuristic is the larger of `h_cell` (T, Y, X) and
+    swing clears all the way (NO_SWEEPS: every swing whose end is free); the heuristic is the larger of `h_cell` (T, Y, X) and
     `h_plane` (Y, X), lower bounds on the cost to go, `h_plane` a planar distance to the
     goal disc (0 on its cells, which end the search); `g`, `move`, `stamp` and `epoch`
     come from a Workspace. A state index is
@@ -238,11 +240,11 @@ def astar(modes_a, modes_b, allowed, swing_a, swing_b, sweep_a, sweep_b, start, 
             jx, jy, jt, ja, jb = ix + _DX[k], iy + _DY[k], (t + _DT[k]) % nt, ma + _DA[k], mb + _DB[k]
             if jx < 0 or jy < 0 or jx >= nx or jy >= ny or ja < 0 or jb < 0 or ja >= ka or jb >= kb:
                 continue
-            if not _sweeps_clear(sweep_a, sweep_b, k, ma, ja, mb, jb, t, iy, ix):
-                continue
             nxt = ((ja * kb + jb) * nt + jt) * plane + jy * nx + jx
-            # cheapest test first: the state's stamp, then the masks, then the heuristic
+            # cheapest test first: the state's stamp, then the masks, the sweeps (swings only), the heuristic
             if stamp[nxt] == done or not (modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
+                continue
+            if not _sweeps_clear(sweep_a, sweep_b, k, ma, ja, mb, jb, t, iy, ix):
                 continue
             h = max(h_cell[jt, jy, jx], h_plane[jy, jx])
             if not np.isfinite(h):
@@ -299,10 +301,10 @@ def reachable(modes_a, modes_b, allowed, sweep_a, sweep_b, start, h_cell, h_plan
             jx, jy, jt, ja, jb = ix + _DX[k], iy + _DY[k], (t + _DT[k]) % nt, ma + _DA[k], mb + _DB[k]
             if jx < 0 or jy < 0 or jx >= nx or jy >= ny or ja < 0 or jb < 0 or ja >= ka or jb >= kb:
                 continue
-            if not _sweeps_clear(sweep_a, sweep_b, k, ma, ja, mb, jb, t, iy, ix):
-                continue
             nxt = ((ja * kb + jb) * nt + jt) * plane + jy * nx + jx
             if stamp[nxt] == seen or not (modes_a[ja, jt, jy, jx] and modes_b[jb, jt, jy, jx] and allowed[ja, jb]):
+                continue
+            if not _sweeps_clear(sweep_a, sweep_b, k, ma, ja, mb, jb, t, iy, ix):
                 continue
             h = max(h_cell[jt, jy, jx], h_plane[jy, jx])
             if not np.isfinite(h):
