@@ -440,7 +440,8 @@ def test_an_encoder_that_saw_held_out_maps_is_refused_in_one_line(smoke_file, tm
     """An encoder pretrained on another split of the same data (paper, seed 3: scenarios
     1-3) saw the validation scenario of a paper run with seed 0; under twin-free its maps
     hold twins of every held-out scenario. Both runs are refused, naming the file, before
-    anything is written; the encoder's own split trains."""
+    anything is written, and so is a run at another map size than the encoder's; the
+    encoder's own split trains."""
     import subprocess
     import sys
 
@@ -453,6 +454,9 @@ def test_an_encoder_that_saw_held_out_maps_is_refused_in_one_line(smoke_file, tm
     with pytest.raises(ValueError, match="encoder.pt: trained on scenarios this run holds out"):
         train(smoke_file, tmp_path / "run0", CEConfig(**small, split_seed=0))
     assert not (tmp_path / "run0").exists()
+    with pytest.raises(ValueError, match="encoder.pt: pretrained at map size 64, this run's --map-size is 32"):
+        train(smoke_file, tmp_path / "run32", CEConfig(**{**small, "map_size": 32}, split_seed=3))
+    assert not (tmp_path / "run32").exists()
     train(smoke_file, tmp_path / "run3", CEConfig(**small, split_seed=3))
     cli = [
         sys.executable,

@@ -38,6 +38,9 @@ def add_parsers(sub, add_output) -> None:
     pretrain.add_argument("--data", required=True, help="dataset .h5 (only its training scenarios are used)")
     add_output(pretrain, "--out", required=True, help="ResNet18 state dict (.pt) for --map-encoder-weights")
     pretrain.add_argument("--epochs", type=positive_int, default=None)
+    pretrain.add_argument(
+        "--map-size", type=positive_int, default=None, help="input resolution (default 224): the CE run's --map-size it is made for"
+    )
     add_split_arguments(pretrain)
     pretrain.set_defaults(handler=_pretrain)
 
@@ -219,7 +222,7 @@ def _pretrain(args) -> dict:
     from cograsp_ms.ce.pretrain import pretrain
 
     summary = pretrain(
-        args.data, args.out, _checked_config(PretrainConfig(), _overrides(args, ("epochs", "split_seed", "split_fractions", "protocol")))
+        args.data, args.out, _checked_config(PretrainConfig(), _overrides(args, ("epochs", "map_size", "split_seed", "split_fractions", "protocol")))
     )
     if not args.json:
         print(f"wrote {summary['out']} ({summary['epochs']} epochs, validation IoU {summary['val_iou']}, {summary['seconds']:.0f} s)")

@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import csv
 import io
+import json
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -39,7 +40,7 @@ from cograsp_ms.ce.data import TrainingScenario, dataset_sha256, load_scenarios,
 from cograsp_ms.ce.loss import context_size, negative_sampling_loss, sample_contexts
 from cograsp_ms.ce.metrics import scenario_metrics
 from cograsp_ms.ce.networks import CEModel
-from cograsp_ms.ce.seen import check_unseen, seen_identities, unique
+from cograsp_ms.ce.seen import check_unseen, seen_identities, sidecar, unique
 from cograsp_ms.ce.team_loss import sample_team_contexts, team_context_size, tuple_scores
 from cograsp_ms.errors import InputError
 from cograsp_ms.provenance import file_sha256, provenance
@@ -66,6 +67,7 @@ def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfi
             seen = seen_identities(weights, flag, read_checkpoint(weights) if flag == "--init" else None)
             check_unseen(seen, held_out, config.protocol, weights, flag)
             inherited += seen
+    _check_encoder_size(config)
     info = {
         "data": str(data_path),
         "split_sizes": {k: len(parts[k]) for k in ("train", "val", "test", "buffer")},
@@ -73,6 +75,19 @@ def train(data_path: str | Path, out_dir: str | Path, config: CEConfig = CEConfi
         "seen": unique([identities[k] for k in parts["train"]] + inherited),
     }
     return fit(load_scenarios(data_path, parts["train"]), load_scenarios(data_path, parts["val"]), out_dir, config, sha, progress, info)
+
+
+def _check_encoder_size(config: CEConfig) -> None:
+    """A pretrained encoder learnt its features at its record's map size; at another the
+    frozen blocks see other scales, so the mix is refused (`pretrain-map --map-size`)."""
+    if config.map_encoder_weights is None or not sidecar(config.map_encoder_weights).exists():
+        return
+    record = json.loads(sidecar(config.map_encoder_weights).read_text())
+    size = record.get("config", {}).get("map_size")
+    if size is not None and size != config.map_size:
+        raise InputError(
+            f"--map-encoder-weights {config.map_encoder_weights}: pretrained at map size {size}, this run's --map-size is {config.map_size}"
+        )
 
 
 def fit(
