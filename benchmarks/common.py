@@ -46,13 +46,17 @@ TIGHT = [
 than rect_panel's 0.63 m across its handles and with tables close to the wall; and
 `l_corridor`, a 0.9 m L-shaped corridor ending in a 0.7 m door."""
 TEAMS = [("hall", "heavy_tray"), ("hall", "heavy_beam"), ("train_a", "heavy_beam"), ("train_b", "heavy_beam")]
-RADIAL_SCENES = [("dead_end", "lab_bar"), ("dead_end", "long_bar")]
-"""Where pairs need the radial refinement: the dead_end corridor, whose end stands closer
-past the goal than an end-grasping formation reaches (benchmarks/execute_agreement.py --radial)."""
 """Objects only three robots carry (assets/objects: the 1.3 kg `heavy_tray`, whose handles no
 pair holds by friction, and the 1.4 kg `heavy_beam`, over two arms' payload), in the `hall`
 (a 2.4 m opening: the tray's formation of three spans about 2 m) and the training scenes
 (1.3 m doors, which the beam's formations pass)."""
+TEAM_DOORS = [("hall_door", "heavy_tray"), ("hall_gap", "heavy_tray"), ("hall_narrow", "heavy_tray")]
+"""Where teams of three must swing: the tray's rigid formation of three (about 2 m across)
+through the 1.8, 1.6 and 1.5 m doors of the hall variants (execute_agreement.py --robots 3
+--swinging, planner.PlannerConfig.team_swing)."""
+RADIAL_SCENES = [("dead_end", "lab_bar"), ("dead_end", "long_bar")]
+"""Where pairs need the radial refinement: the dead_end corridor, whose end stands closer
+past the goal than an end-grasping formation reaches (benchmarks/execute_agreement.py --radial)."""
 TIGHT_CLEARANCE = 0.02
 """A plan passing anything closer than this (m) counts as tight: the executions weigh such
 pairs up, with swinging pairs and fallback-lattice candidates, where physics and plan part."""

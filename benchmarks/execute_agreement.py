@@ -10,9 +10,10 @@ run goes to stderr as it ends. With --swinging only pairs planned with a swing a
 with --radial only pairs that need the radial refinement (planner.RADIAL: a base in or out
 along its arm), from the tight scenes and common.RADIAL_SCENES instead of the training ones.
 With --robots 3 it runs planner-feasible triples instead, of the objects only three robots
-carry (common.TEAMS), one half ("teams") of --teams runs.
+carry (common.TEAMS), one half ("teams") of --teams runs; with --swinging too, triples the
+planner lets two bases swing for (PlannerConfig.team_swing) through common.TEAM_DOORS.
 Run: .venv/bin/python benchmarks/execute_agreement.py [--tight 40] [--shipped 20] [--seed 0] [--swinging | --radial]
-     .venv/bin/python benchmarks/execute_agreement.py --robots 3 [--teams 30] [--seed 0]
+     .venv/bin/python benchmarks/execute_agreement.py --robots 3 [--teams 30] [--seed 0] [--swinging]
 """
 
 import argparse
@@ -20,13 +21,14 @@ import itertools
 import json
 import sys
 import time
+from dataclasses import replace
 
 import numpy as np
 
 from cograsp_ms.execution import execute_team
 from cograsp_ms.planning.planner import FAST, RADIAL
 from cograsp_ms.reasons import Reason
-from common import RADIAL_SCENES, TEAMS, TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, pair_row, provenance
+from common import RADIAL_SCENES, TEAM_DOORS, TEAMS, TIGHT, TIGHT_CLEARANCE, TRAINING_SCENARIOS, feasible_pairs, pair_row, provenance
 
 
 def run_half(entries, n: int, rng: np.random.Generator, only: Reason | None, robots: int = 2, config=FAST) -> list[dict]:
@@ -83,7 +85,9 @@ def main():
     only = Reason.OK_SWING if args.swinging else Reason.OK_RADIAL if args.radial else None
     config = RADIAL if args.radial else FAST
     if args.robots == 3:
-        halves = {"teams": run_half(TEAMS, args.teams, np.random.default_rng([args.seed, 3]), only, robots=3)}
+        config = replace(FAST, team_swing=args.swinging)
+        entries = TEAM_DOORS if args.swinging else TEAMS
+        halves = {"teams": run_half(entries, args.teams, np.random.default_rng([args.seed, 3]), only, robots=3, config=config)}
     else:
         halves = {
             "tight": run_half(TIGHT, args.tight, np.random.default_rng([args.seed, 1]), only, config=config),

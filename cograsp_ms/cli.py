@@ -8,7 +8,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from cograsp_ms.cli_args import OneLineParser, add_radial_argument, add_video_arguments, finite_float, integer, planner_config
+from cograsp_ms.cli_args import (
+    OneLineParser,
+    add_radial_argument,
+    add_team_swing_argument,
+    add_video_arguments,
+    finite_float,
+    integer,
+    planner_config,
+)
 from cograsp_ms.errors import InputError
 from cograsp_ms.specs import SpecError
 from cograsp_ms.writing import check_output, json_text
@@ -158,7 +166,7 @@ def _plan(args) -> dict:
     from cograsp_ms.oracle import FeasibilityOracle
     from cograsp_ms.planning.trajectory import timed
 
-    oracle = FeasibilityOracle(scenario, planner_config(args.radial), candidates)
+    oracle = FeasibilityOracle(scenario, planner_config(args.radial, args.team_swing), candidates)
     plan, reason = oracle.plan(*ids)
     if plan is None:
         if not args.json:
@@ -202,7 +210,7 @@ def _execute(args) -> dict:
     from cograsp_ms.execution import execute_team
     from cograsp_ms.oracle import FeasibilityOracle
 
-    oracle = FeasibilityOracle(scenario, planner_config(args.radial), candidates)
+    oracle = FeasibilityOracle(scenario, planner_config(args.radial, args.team_swing), candidates)
     result, video = execute_team(scenario, ids, video_dir=args.video, oracle=oracle, video_size=args.video_size, video_fps=args.video_fps)
     if not args.json:
         print(_execution_line(ids, result, video) + (_team_hint(scenario, ids) if result.plan_reason is not None else ""))
@@ -260,6 +268,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_output(plan, "--plot", help="PNG with the swept footprints")
     _add_output(plan, "--trajectory-out", help="JSON trajectory sampled at 50 Hz")
     add_radial_argument(plan)
+    add_team_swing_argument(plan)
     plan.set_defaults(handler=_plan)
 
     execute = sub.add_parser("execute", help="full-physics run of one planned pair (or triple)")
@@ -267,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_output(execute, "--video", folder=True, help="folder for the mp4 (overview camera)")
     add_video_arguments(execute)
     add_radial_argument(execute)
+    add_team_swing_argument(execute)
     execute.set_defaults(handler=_execute)
 
     demo = sub.add_parser("demo", help="two robots carry a bar through the lab's 65 cm passage in full physics; writes video + summary")

@@ -140,8 +140,20 @@ def add_radial_argument(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def planner_config(radial: bool):
-    """The planner's configuration: FAST, the datasets', or with --radial the radial refinement too."""
+def add_team_swing_argument(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--team-swing",
+        action="store_true",
+        help="where a team of three gets through no rigid formation, let two of its bases swing about their handles",
+    )
+
+
+def planner_config(radial: bool, team_swing: bool = False):
+    """The planner's configuration: FAST, the datasets', or with --radial the radial
+    refinement too; with --team-swing, teams of three flex as well."""
+    from dataclasses import replace
+
     from cograsp_ms.planning.planner import FAST, RADIAL
 
-    return RADIAL if radial else FAST
+    config = RADIAL if radial else FAST
+    return replace(config, team_swing=True) if team_swing else config

@@ -3,6 +3,7 @@ in full physics of an object no pair can hold."""
 
 import itertools
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -13,6 +14,8 @@ from cograsp_ms import cli
 from cograsp_ms.execution import make_env
 from cograsp_ms.oracle import FeasibilityOracle
 from cograsp_ms.paths import ASSET_DIR
+from cograsp_ms.planning.formation import relative_pose
+from cograsp_ms.planning.planner import FAST
 from cograsp_ms.planning.statics import MOMENT_LIMIT, can_hold, can_hold_team, centre_of_mass, hold_loads, team_loads
 from cograsp_ms.planning.trajectory import timed
 from cograsp_ms.policies.transport_executor import TransportExecutor
@@ -35,6 +38,18 @@ def first_feasible_triple(oracle, seed=0):
 def tray():
     scenario = Scenario.load("hall", "heavy_tray", 0, 0)
     return scenario, FeasibilityOracle(scenario)
+
+
+SWINGING = (19, 38, 2)
+"""A triple of the tray through hall_door (table 0, yaw 0) with no rigid path: candidate 2's
+base, robot 2's, must swing about its handle at the door (the search flexes two robots,
+and its first try keeps robot 2 rigid)."""
+
+
+@pytest.fixture(scope="module")
+def tray_at_the_door():
+    scenario = Scenario.load("hall_door", "heavy_tray", 0, 0)
+    return scenario, FeasibilityOracle(scenario, replace(FAST, team_swing=True))
 
 
 def test_no_pair_holds_the_heavy_objects_and_three_grasps_do():
@@ -81,6 +96,21 @@ def test_a_planned_triple_is_a_verified_rigid_formation_of_three(tray):
     assert oracle.plan(i, same, k) == (None, Reason.SAME_HANDLE)
 
 
+def test_with_team_swing_a_triple_no_rigid_formation_carries_swings_a_base_and_keeps_its_order(tray_at_the_door):
+    scenario, swinging = tray_at_the_door
+    assert FeasibilityOracle(scenario).plan(*SWINGING) == (None, Reason.NO_PATH)
+    plan, reason = swinging.plan(*SWINGING)
+    assert reason == Reason.OK_SWING and plan.pair == SWINGING
+    starts = [relative_pose(np.array(scenario.start_pose), swinging.candidates[k].base_pose) for k in SWINGING]
+    assert np.allclose(plan.offsets, starts)  # robot k is still candidate SWINGING[k], flexing where the search flexed it
+    swing = np.abs(plan.path.control[..., 3:6]).max(axis=(0, 1))
+    assert swing[2] == pytest.approx(np.radians(30)) and np.count_nonzero(swing) <= 2
+    assert plan.verify(scenario).ok  # every base against the others, the walls and the tables, independently
+    reordered = plan.reordered([2, 0, 1])
+    s = plan.sample()
+    assert reordered.pair == (2, 19, 38) and np.allclose(reordered.poses(s)[1], plan.poses(s)[1][:, [2, 0, 1]])
+
+
 def test_cograsp_plan_writes_a_triple_trajectory_an_independent_check_passes(tray, tmp_path, capsys):
     _, oracle = tray
     ids = [str(k) for k in first_feasible_triple(oracle)]
@@ -112,4 +142,19 @@ def test_three_robots_carry_the_tray_no_pair_can_hold(tray):
         assert_held_only_by_friction(env, env.unwrapped.object)
         result = TransportExecutor(env, timed(plan), tuple(c.handle for c in cands)).run()
     assert_succeeded_on_plan(result, phases={"lift", "carry", "lower"})
+    assert 0.35 <= result.reach_min_m and result.reach_max_m <= 0.70
+
+
+@pytest.mark.slow
+def test_three_robots_carry_the_tray_through_the_door_one_base_swinging(tray_at_the_door):
+    """The swinging triple in full physics: the arm of the swinging base keeps its gripper on
+    its handle by IK while the base swings about it, and friction alone holds the tray."""
+    scenario, swinging = tray_at_the_door
+    cands = [swinging.candidates[k] for k in SWINGING]
+    plan, _ = swinging.plan(*SWINGING)
+    with closing(make_env(scenario, [c.base_pose for c in cands], render=False)) as env:
+        env.reset(seed=0)
+        assert_held_only_by_friction(env, env.unwrapped.object)
+        result = TransportExecutor(env, timed(plan), tuple(c.handle for c in cands)).run()
+    assert_succeeded_on_plan(result, phases={"lift", "carry", "swing", "lower"})
     assert 0.35 <= result.reach_min_m and result.reach_max_m <= 0.70

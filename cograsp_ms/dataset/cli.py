@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import os
 
-from cograsp_ms.cli_args import add_radial_argument, add_ray_argument, bounded_int, planner_config, positive_int, seed
+from cograsp_ms.cli_args import add_radial_argument, add_ray_argument, add_team_swing_argument, bounded_int, planner_config, positive_int, seed
+from cograsp_ms.errors import InputError
 from cograsp_ms.progress import terminal_progress, tqdm_bar
 
 TEAM_LABELS = 20000
@@ -37,6 +38,7 @@ def add_parsers(sub, add_output) -> None:
         help=f"with --robots 3: triples labelled per scenario at most, a uniform sample where there are more (default {TEAM_LABELS})",
     )
     add_radial_argument(generate)
+    add_team_swing_argument(generate)
     generate.set_defaults(handler=_generate)
 
     merge = sub.add_parser("merge-datasets", help="one dataset file from several made with the same settings (e.g. train + procedural)")
@@ -65,6 +67,8 @@ def _generate(args) -> dict:
     from cograsp_ms.dataset.splits import load_split
     from cograsp_ms.ray_jobs import address_of
 
+    if args.team_swing and args.robots != 3:
+        raise InputError("--team-swing: only with --robots 3 (a pair swings where it must anyway)")
     split = load_split(args.split)
 
     options = GenerateOptions(
@@ -76,7 +80,7 @@ def _generate(args) -> dict:
         map_size=args.map_size,
         overwrite=args.overwrite,
         teams=args.team_labels if args.robots == 3 else None,
-        config=planner_config(args.radial),
+        config=planner_config(args.radial, args.team_swing),
     )
     with terminal_progress(args.json, lambda: tqdm_bar(f"generate {split.name}")) as bar:
         summary = generate(split, args.out, options, progress=bar)

@@ -5,7 +5,15 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from cograsp_ms.cli_args import add_radial_argument, add_ray_argument, add_video_arguments, positive_float, positive_int, seed
+from cograsp_ms.cli_args import (
+    add_radial_argument,
+    add_ray_argument,
+    add_team_swing_argument,
+    add_video_arguments,
+    positive_float,
+    positive_int,
+    seed,
+)
 from cograsp_ms.policies.pair_policies import MODEL_POLICIES
 from cograsp_ms.progress import terminal_progress, tqdm_bar
 from cograsp_ms.stats import format_rate
@@ -64,6 +72,7 @@ def add_parsers(sub, add_output) -> None:
     t.add_argument(
         "--workers", type=positive_int, default=None, help="scenarios evaluated in parallel processes (default 1; with --ray alone: the core count)"
     )
+    add_team_swing_argument(t)
     add_ray_argument(t)
     add_include_seen(t)
     add_output(t, "--out", folder=True, default=None, help="folder for episodes.jsonl and summary.json (default: outputs/evaluate-teams/SPLIT)")
@@ -148,7 +157,9 @@ def _evaluate_teams(args) -> dict:
     out = args.out or str(Path("outputs/evaluate-teams") / split.name)
     check_output(out, "--out", folder=True)
     load_policy("ce", args.model)  # a bad checkpoint fails here, before any work
-    settings = TeamSettings(model=str(args.model or BUNDLED_MODEL), ks=tuple(sorted(set(args.k))), seed=args.seed, physics=args.physics)
+    settings = TeamSettings(
+        model=str(args.model or BUNDLED_MODEL), ks=tuple(sorted(set(args.k))), seed=args.seed, physics=args.physics, team_swing=args.team_swing
+    )
     seen = held_out_check(split, args.limit, settings.model, args.include_seen)
     ray_address = address_of(args.ray)
     workers = args.workers or ((os.cpu_count() or 1) if args.ray == "local" else 1)

@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 
@@ -53,6 +53,8 @@ class TeamSettings:
     ks: tuple[int, ...] = (1, 3, 5)
     seed: int = 0
     physics: bool = False
+    team_swing: bool = False
+    """Plan with `PlannerConfig.team_swing` (--team-swing): triples that must flex are labelled too."""
 
     def comparable(self, split) -> dict:
         return {
@@ -137,11 +139,12 @@ def evaluate_scenario(index: int, entry, settings: TeamSettings, labels_dir: Pat
     from cograsp_ms.dataset.record import MapRenderer
     from cograsp_ms.execution import execute_plan
     from cograsp_ms.oracle import FeasibilityOracle
+    from cograsp_ms.planning.planner import FAST
 
     _renderer = _renderer or MapRenderer()
     model = _model(settings.model)
 
-    oracle = FeasibilityOracle(entry.load())
+    oracle = FeasibilityOracle(entry.load(), replace(FAST, team_swing=settings.team_swing))
     labels = labelled_triples(oracle, labels_dir / f"{index:06d}.npz")
     feasible = {tuple(int(v) for v in t) for t in labels.triples[labels.feasible]}
     n, f, k_max = len(labels.triples), len(feasible), max(settings.ks)

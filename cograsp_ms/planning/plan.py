@@ -108,16 +108,20 @@ class Plan:
 
     def swapped(self) -> Plan:
         """The same motion with the two robots' roles exchanged (a pair's)."""
-        order = [0, 1, 2, 4, 3, 6, 5]
-        control = self.path.control[..., order]
-        boxes = [(lo[order], hi[order]) for lo, hi in self.boxes]
+        return self.reordered([1, 0])
+
+    def reordered(self, order) -> Plan:
+        """The same motion with robot k playing the part of robot order[k]."""
+        robots = len(self.offsets)
+        order = [int(k) for k in order]
+        columns = [0, 1, 2, *(3 + k for k in order), *(3 + robots + k for k in order)]
         return replace(
             self,
-            pair=self.pair[::-1],
-            path=BezierPath(control),
-            offsets=self.offsets[::-1].copy(),
-            grasp_local=self.grasp_local[::-1].copy(),
-            boxes=boxes,
+            pair=tuple(self.pair[k] for k in order),
+            path=BezierPath(self.path.control[..., columns]),
+            offsets=self.offsets[order].copy(),
+            grasp_local=self.grasp_local[order].copy(),
+            boxes=[(lo[columns], hi[columns]) for lo, hi in self.boxes],
         )
 
     def sample(self, max_step: float = MAX_STEP, max_turn: float = MAX_TURN) -> np.ndarray:

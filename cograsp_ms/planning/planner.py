@@ -136,6 +136,10 @@ class PlannerConfig:
     """A candidate that cannot carry the object alone on this lattice is tried again on
     one this many times finer (tight spots between tables and walls), and its pairs are
     then planned there; 1 = no fallback."""
+    team_swing: bool = False
+    """A team of three whose rigid formation fails is tried with two of its bases swinging
+    and the third rigid, for each choice of the rigid one (the search flexes two robots);
+    False: teams carry rigid (the shipped three-robot datasets' labels)."""
     sweep_samples: int = 5
     """Where the object's passage is tight (`_tight_passage`), a pair's base changes mode
     in place on the lattice only where it clears at this many footprints evenly spaced
@@ -443,11 +447,10 @@ class TransportPlanner:
         work = self._workspace.next(len(stack_a) * len(stack_b) * stack_a[0].size, costs)
         return stack_a, stack_b, allowed, *sweeps, np.array(start), self._cell_heuristic(coarse), h_plane, work
 
-    def _search(self, a: int | None, b: int | None, chain: int, allowed, cell, stack_b=None) -> np.ndarray:
-        """A* states of a cheapest path (search.astar) on the lattice; empty if there is none."""
-        stack_a, stack_b, allowed, sweep_a, sweep_b, start, h_cell, h_plane, work = self._search_args(
-            a, b, chain, allowed, cell, False, (None, stack_b), True
-        )
+    def _search(self, a: int | None, b: int | None, chain: int, allowed, cell, stacks=None) -> np.ndarray:
+        """A* states of a cheapest path (search.astar) on the lattice; empty if there is none.
+        `stacks` as for `_flood`."""
+        stack_a, stack_b, allowed, sweep_a, sweep_b, start, h_cell, h_plane, work = self._search_args(a, b, chain, allowed, cell, False, stacks, True)
         lat, costs = self.lattice, self.step_costs[chain]
         return astar(
             stack_a,
@@ -665,21 +668,34 @@ class TransportPlanner:
         return plan, reason
 
     def _attempts(self, ids: tuple[int, ...], chains: list[int]) -> tuple[Plan | None, Reason]:
-        """The chains' formations in turn (a team's rigid only): the first that passes, or
-        the last one's reason."""
-        for chain in chains if len(ids) == 2 else chains[:1]:
-            plan, reason = self._attempt(ids, chain)
-            if plan is not None:
-                return plan, _FEASIBLE_BY_CHAIN[chain]
+        """The chains' formations in turn: the first that passes, or the last one's reason. A
+        team's flexing chains (`team_swing`) flex two of its robots, each choice of the rigid
+        third in turn (the search's state has two robots' modes); its plan is in `ids`' order."""
+        for chain in chains if len(ids) == 2 or self.config.team_swing else chains[:1]:
+            orders = [tuple(k for k in range(3) if k != rigid) + (rigid,) for rigid in (2, 1, 0)] if len(ids) == 3 and chain else [None]
+            for order in orders:
+                plan, reason = self._attempt(ids if order is None else tuple(ids[k] for k in order), chain)
+                if plan is not None:
+                    return (plan if order is None else plan.reordered(np.argsort(order))), _FEASIBLE_BY_CHAIN[chain]
         return None, reason
 
-    def _others(self, ids: tuple[int, ...], chain: int, coarse: bool = False) -> np.ndarray:
-        """The stack the search takes for the robots after the first: the second's, or for a
-        team of three the AND of the rigid masks of the second and the third (on the 2x
-        pooling, the AND of their poolings: optimistic still, so no path there proves none)."""
+    def _stacks(self, ids: tuple[int, ...], chain: int, coarse: bool = False) -> tuple[np.ndarray | None, np.ndarray]:
+        """The stacks the search takes for the first robot (None: its own) and for the robots
+        after it: the second's, or for a team of three the AND of the second's and the
+        third's, the third always rigid, and the flexing robots' modes that would bring
+        their base against the third's cleared (on the 2x pooling, the AND of the poolings:
+        optimistic still, so no path there proves none)."""
         if len(ids) == 2:
-            return self._stack(ids[1], chain, coarse)
-        return np.minimum.reduce([self._stack(k, 0, coarse) for k in ids[1:]])
+            return None, self._stack(ids[1], chain, coarse)
+        third = self._stack(ids[2], 0, coarse)
+        if not chain:
+            return None, np.minimum(self._stack(ids[1], 0, coarse), third)
+        modes, rest = self.chains[chain], self.chains[chain].rest
+        flexing = []
+        for k in ids[:2]:
+            clear = compatible_modes([self.offsets[k], self.offsets[ids[2]]], [self.grasp_local[k], self.grasp_local[ids[2]]], modes)[:, rest]
+            flexing.append(self._stack(k, chain, coarse) * clear[:, None, None, None])
+        return flexing[0], flexing[1] & third
 
     def _attempt(self, ids: tuple[int, ...], chain: int) -> tuple[Plan | None, Reason]:
         i, j = ids[:2]
@@ -689,18 +705,19 @@ class TransportPlanner:
         cell = self._start_cell(ids)
         if cell is None:
             return None, Reason.NO_PATH
-        for coarse in (True, False):  # the 2x pooling first; the loop ends with the lattice's own stack
-            stack_b = self._others(ids, chain, coarse)
-            if not self._reaches(i, j, chain, allowed, cell, coarse, (None, stack_b)):
+        for coarse in (True, False):  # the 2x pooling first; the loop ends with the lattice's own stacks
+            stacks = self._stacks(ids, chain, coarse)
+            if not self._reaches(i, j, chain, allowed, cell, coarse, stacks):
                 return None, Reason.NO_PATH
-        free, stack_a = self.space.object_free, self._stack(i, chain)
+        stack_a, stack_b = stacks
+        free, stack_a = self.space.object_free, self._stack(i, chain) if stack_a is None else stack_a
         reason, blocked = Reason.NO_PATH, False
         for _ in range(self.config.repairs + 1):
             # after a repair, ask the flood first: a search that finds nothing orders the
             # whole region it can reach through its heap (on a fallback lattice 2 s a pair)
-            if blocked and not self._flood(i, j, chain, allowed, cell, False, (None, stack_b)):
+            if blocked and not self._flood(i, j, chain, allowed, cell, False, (stack_a, stack_b)):
                 return None, reason
-            states = self._search(i, j, chain, allowed, cell, stack_b=stack_b)
+            states = self._search(i, j, chain, allowed, cell, (stack_a, stack_b))
             if len(states) == 0:
                 return None, reason
             plan, reason, where = self._trajectory(ids, (free, stack_a, stack_b), states, modes)
@@ -722,7 +739,8 @@ class TransportPlanner:
     def _trajectory(self, pair, masks, states, modes: ModeChain) -> tuple[Plan | None, Reason, np.ndarray | None]:
         """Bezier synthesis of a lattice path: convex boxes grown along each run of constant
         modes, a mode change in place between runs, then the dense check. The path has a
-        swing and a radial coordinate per robot of `pair` (a team's third robot never flexes)."""
+        swing and a radial coordinate per robot of `pair` (a team's third robot never flexes:
+        `_stacks`)."""
         lat, (free, stack_a, stack_b), robots = self.lattice, masks, len(pair)
         t_idx, y_idx, x_idx, mode_a, mode_b = decode(states, lat.shape, len(stack_b))
         modes_a = modes if len(stack_a) > 1 else RIGID
@@ -797,10 +815,12 @@ class TransportPlanner:
             if bad.any():
                 return Reason.REACH, configs[np.argmax(bad)]
         reason, where = self._collision(obj, list(bases.transpose(1, 0, 2)))
-        if reason is None and flexes:
+        for a, b in itertools.combinations(range(bases.shape[1]), 2) if reason is None and flexes else ():
             space = self.space
-            where = first_collision(space.base_body, relative_pose(bases[:, 0], bases[:, 1]), space.base_body, self.config.base_clearance)
-            reason = None if where is None else Reason.BASE_BASE
+            where = first_collision(space.base_body, relative_pose(bases[:, a], bases[:, b]), space.base_body, self.config.base_clearance)
+            if where is not None:
+                reason = Reason.BASE_BASE
+                break
         return (None, None) if reason is None else (reason, configs[where])
 
     def _collision(self, obj: np.ndarray, bases: list[np.ndarray]) -> tuple[Reason | None, int | None]:
