@@ -672,12 +672,29 @@ class TransportPlanner:
         team's flexing chains (`team_swing`) flex two of its robots, each choice of the rigid
         third in turn (the search's state has two robots' modes); its plan is in `ids`' order."""
         for chain in chains if len(ids) == 2 or self.config.team_swing else chains[:1]:
+            if len(ids) == 3 and chain and not self._team_may_flex(ids, chain):
+                reason = Reason.NO_PATH
+                continue
             orders = [tuple(k for k in range(3) if k != rigid) + (rigid,) for rigid in (2, 1, 0)] if len(ids) == 3 and chain else [None]
             for order in orders:
                 plan, reason = self._attempt(ids if order is None else tuple(ids[k] for k in order), chain)
                 if plan is not None:
                     return (plan if order is None else plan.reordered(np.argsort(order))), _FEASIBLE_BY_CHAIN[chain]
         return None, reason
+
+    def _team_may_flex(self, ids: tuple[int, ...], chain: int) -> bool:
+        """Is there a path with every base of the team free in any of its modes (mode
+        changes free, the bases not tested against each other)? A relaxation of each choice
+        of the rigid robot at once: no path there (on the 2x pooling or the lattice) proves
+        none for any, at one flood where the three tries take six."""
+        cell = self._start_cell(ids)
+        if cell is None:
+            return False
+        for coarse in (True, False):
+            a, b, c = (self._union(k, chain, coarse) for k in ids)
+            if not self._flood(ids[0], ids[1], chain, _RIGID, cell, coarse, (a, b & c)):
+                return False
+        return True
 
     def _stacks(self, ids: tuple[int, ...], chain: int, coarse: bool = False) -> tuple[np.ndarray | None, np.ndarray]:
         """The stacks the search takes for the first robot (None: its own) and for the robots
