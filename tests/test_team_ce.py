@@ -252,7 +252,9 @@ def test_an_exported_map_encoder_gives_the_checkpoints_features_and_names_what_i
     seen = load_split("smoke")
     export_encoder(BUNDLED_MODEL, tmp_path / "encoder.pt", seen)
     bundled, _ = load_model(BUNDLED_MODEL)
-    fresh = CEModel(CEConfig(map_encoder_weights=str(tmp_path / "encoder.pt"))).eval()
+    size = bundled.config.map_size
+    assert json.loads((tmp_path / "encoder.pt.json").read_text())["config"] == {"map_size": size}  # what train.py checks a run against
+    fresh = CEModel(CEConfig(map_size=size, map_encoder_weights=str(tmp_path / "encoder.pt"))).eval()
     image = torch.rand(3, 224, 224, generator=torch.Generator().manual_seed(0))
     assert torch.allclose(fresh.map_features(image), bundled.eval().map_features(image), atol=1e-3)
     recorded = seen_identities(tmp_path / "encoder.pt", "--map-encoder-weights")

@@ -133,7 +133,8 @@ def export_encoder(model_path: str | Path, out_path: str | Path, seen_split) -> 
     (`--map-encoder-weights`: e.g. a three-robot model on the two-robot model's map
     features), with a record naming every scenario of `seen_split` as seen, and what the
     checkpoint records: a superset of the maps the encoder and the checkpoint learned from,
-    so a run that holds out any of them refuses it (seen.py)."""
+    so a run that holds out any of them refuses it (seen.py), and the map size its features
+    are for (a run at another is refused: train.py)."""
     from cograsp_ms.ce.checkpoint import load_model
 
     model, checkpoint = load_model(model_path)
@@ -146,7 +147,8 @@ def export_encoder(model_path: str | Path, out_path: str | Path, seen_split) -> 
     with atomic_output(out_path) as tmp:
         torch.save(weights, tmp)
     also = recorded(model_path, checkpoint) or []  # what the checkpoint records it learnt from, beyond the split
-    record = write_split_record(out_path, seen_split, also, **{"from": str(model_path), "checkpoint_data_sha256": checkpoint.get("data_sha256")})
+    extra = {"from": str(model_path), "checkpoint_data_sha256": checkpoint.get("data_sha256"), "config": {"map_size": model.config.map_size}}
+    record = write_split_record(out_path, seen_split, also, **extra)
     return {"out": str(out_path), "from": str(model_path), "seen_split": record["seen_split"], "seen_scenarios": record["seen_scenarios"]}
 
 
