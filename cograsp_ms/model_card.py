@@ -36,9 +36,10 @@ torchvision ResNet18 with frozen conv blocks, initialised by `cograsp pretrain-m
 weights). The same configuration is trained under each protocol of `cograsp train
 --protocol`: `ce_twin-free.pt`, `ce_unseen-table.pt`, and `ce_train.pt` under `paper`, for
 comparison (its test part holds twins of training scenarios); `ce_train_quarter.pt` learnt
-from a quarter of `train`; `ce_twin-free_radial_128.pt` is `ce_twin-free.pt`'s run on the
-radial modes' labels (`generate --radial`) with 128-px maps (`RADIAL=1 MAP_SIZE=128 bash
-scripts/retrain.sh`). The README's results table sets their figures side by side.
+from a quarter of `train`. `ce_twin-free_radial_128.pt`, the default since session 26, is
+`ce_twin-free.pt`'s run on the labels with the radial modes (`generate --radial`) and with
+128-px maps (`RADIAL=1 MAP_SIZE=128 bash scripts/retrain.sh`). The README's results table
+sets their figures side by side.
 """
 
 

@@ -35,7 +35,7 @@ import numpy as np
 
 from cograsp_ms.errors import InputError
 
-BUNDLED_MODEL = Path(__file__).resolve().parent.parent / "assets" / "models" / "ce_twin-free.pt"
+BUNDLED_MODEL = Path(__file__).resolve().parent.parent / "assets" / "models" / "ce_twin-free_radial_128.pt"
 NAMES = ("ce", "ce_screened", "random", "brute_force", "oracle")
 MODEL_POLICIES = ("ce", "ce_screened")
 """The policies that rank with a CE checkpoint (`--model`)."""
