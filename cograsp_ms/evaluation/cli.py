@@ -30,7 +30,9 @@ def add_parsers(sub, add_output) -> None:
             "random, brute_force, oracle, or MODULE:CLASS (your own, see README)"
         ),
     )
-    p.add_argument("--model", default=None, help="CE checkpoint for the ce policy (default: the bundled one, assets/models/ce_twin-free_radial_128.pt)")
+    p.add_argument(
+        "--model", default=None, help="CE checkpoint for the ce policy (default: the bundled one, assets/models/ce_twin-free_radial_128.pt)"
+    )
     p.add_argument(
         "--baselines",
         nargs="*",
