@@ -157,6 +157,9 @@ REFERENCE = PlannerConfig(refine=2, prune_singles=False, fallback_refine=1)
 
 _RIGID = np.ones((1, 1), dtype=np.uint8)
 _FEASIBLE_BY_CHAIN = (Reason.OK, Reason.OK_SWING, Reason.OK_RADIAL)
+_TEAM_FLEX_ORDERS = ((0, 1, 2), (0, 2, 1), (1, 2, 0))
+"""A flexing team's robots in the order its searches take them: the two that flex first,
+the rigid one last (robot 2, 1, then 0)."""
 """The reason a pair planned with each chain (rigid, swing, radial) is feasible for."""
 PLANNER_MASK_BYTES = 512 << 20
 """Memory a planner's unpacked masks (candidates' mode stacks), its fallback planners'
@@ -675,7 +678,7 @@ class TransportPlanner:
             if len(ids) == 3 and chain and not self._team_may_flex(ids, chain):
                 reason = Reason.NO_PATH
                 continue
-            orders = [tuple(k for k in range(3) if k != rigid) + (rigid,) for rigid in (2, 1, 0)] if len(ids) == 3 and chain else [None]
+            orders = _TEAM_FLEX_ORDERS if len(ids) == 3 and chain else [None]
             for order in orders:
                 plan, reason = self._attempt(ids if order is None else tuple(ids[k] for k in order), chain)
                 if plan is not None:
@@ -832,12 +835,13 @@ class TransportPlanner:
             if bad.any():
                 return Reason.REACH, configs[np.argmax(bad)]
         reason, where = self._collision(obj, list(bases.transpose(1, 0, 2)))
-        for a, b in itertools.combinations(range(bases.shape[1]), 2) if reason is None and flexes else ():
-            space = self.space
-            where = first_collision(space.base_body, relative_pose(bases[:, a], bases[:, b]), space.base_body, self.config.base_clearance)
-            if where is not None:
-                reason = Reason.BASE_BASE
-                break
+        if reason is None and flexes:
+            body = self.space.base_body
+            for a, b in itertools.combinations(range(bases.shape[1]), 2):
+                where = first_collision(body, relative_pose(bases[:, a], bases[:, b]), body, self.config.base_clearance)
+                if where is not None:
+                    reason = Reason.BASE_BASE
+                    break
         return (None, None) if reason is None else (reason, configs[where])
 
     def _collision(self, obj: np.ndarray, bases: list[np.ndarray]) -> tuple[Reason | None, int | None]:
