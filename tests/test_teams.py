@@ -34,6 +34,16 @@ def first_feasible_triple(oracle, seed=0):
     raise AssertionError("no feasible triple found")
 
 
+def carried(scenario, oracle, ids):
+    """The team's plan executed in full physics, the tray held only by friction at the start."""
+    cands = [oracle.candidates[k] for k in ids]
+    plan, _ = oracle.plan(*ids)
+    with closing(make_env(scenario, [c.base_pose for c in cands], render=False)) as env:
+        env.reset(seed=0)
+        assert_held_only_by_friction(env, env.unwrapped.object)
+        return TransportExecutor(env, timed(plan), tuple(c.handle for c in cands)).run()
+
+
 @pytest.fixture(scope="module")
 def tray():
     scenario = Scenario.load("hall", "heavy_tray", 0, 0)
@@ -134,13 +144,7 @@ def test_three_robots_carry_the_tray_no_pair_can_hold(tray):
     set it down at the goal; nothing but friction holds it (every carry step checks that
     each gripper still grasps its handle: `grasped_by_k`)."""
     scenario, oracle = tray
-    ids = first_feasible_triple(oracle)
-    cands = [oracle.candidates[k] for k in ids]
-    plan, _ = oracle.plan(*ids)
-    with closing(make_env(scenario, [c.base_pose for c in cands], render=False)) as env:
-        env.reset(seed=0)
-        assert_held_only_by_friction(env, env.unwrapped.object)
-        result = TransportExecutor(env, timed(plan), tuple(c.handle for c in cands)).run()
+    result = carried(scenario, oracle, first_feasible_triple(oracle))
     assert_succeeded_on_plan(result, phases={"lift", "carry", "lower"})
     assert 0.35 <= result.reach_min_m and result.reach_max_m <= 0.70
 
@@ -149,12 +153,6 @@ def test_three_robots_carry_the_tray_no_pair_can_hold(tray):
 def test_three_robots_carry_the_tray_through_the_door_one_base_swinging(tray_at_the_door):
     """The swinging triple in full physics: the arm of the swinging base keeps its gripper on
     its handle by IK while the base swings about it, and friction alone holds the tray."""
-    scenario, swinging = tray_at_the_door
-    cands = [swinging.candidates[k] for k in SWINGING]
-    plan, _ = swinging.plan(*SWINGING)
-    with closing(make_env(scenario, [c.base_pose for c in cands], render=False)) as env:
-        env.reset(seed=0)
-        assert_held_only_by_friction(env, env.unwrapped.object)
-        result = TransportExecutor(env, timed(plan), tuple(c.handle for c in cands)).run()
+    result = carried(*tray_at_the_door, SWINGING)
     assert_succeeded_on_plan(result, phases={"lift", "carry", "swing", "lower"})
     assert 0.35 <= result.reach_min_m and result.reach_max_m <= 0.70
